@@ -1,0 +1,2 @@
+//! The robofly application: command line, controller, transports, recording and analysis.
+#![warn(missing_docs)]

@@ -1,0 +1,4 @@
+//! The `robofly` command line.
+fn main() {
+    println!("robofly (in progress)");
+}

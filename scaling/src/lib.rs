@@ -1,0 +1,1 @@
+//! Dynamic scaling (in progress).

@@ -1,0 +1,1 @@
+//! Simulated rig (in progress).
