@@ -1,1 +1,1412 @@
-//! (in progress)
+//! The maneuvering flight model of the seed (§9.2–9.3, §10.2): a maneuvering wingbeat is the
+//! global wingbeat plus trend-line deviations, `a = a_glob + b·F*`, per wing, angle, stroke and
+//! Legendre coefficient, followed by the periodic closure of §6.3.
+//!
+//! * [`Maneuver`] — the eight maneuvers with a trend table (F_z down has none: N = 10).
+//! * [`TrendTable`] — the slopes `b` of one maneuver (true values, header scale applied), with
+//!   the sample size, the maximum non-dimensional force or moment and the seed's factor.
+//! * [`ManeuverModel`] — the global wingbeat and one trend table per maneuver.
+//!   [`ManeuverModel::seed_default`] is the corrected chapter-10 model (Appendix E) with the
+//!   damaged tables substituted by Appendix D; [`ManeuverModel::seed_appendix_d`] is the
+//!   chapter-9 model. Every generated maneuver reports which table it used.
+//! * [`ManeuverModel::generate`] — build the wingbeat for a request (one or several maneuvers,
+//!   superposed linearly; θ-only / η-only / φ-only variants of §10.1), check the rig limits of
+//!   §9.3 and, if they are exceeded, scale the deviation down by bisection (never clipping).
+//!
+//! Asymmetric maneuvers (F_y, M_x, M_z): the seed mirrored the left-hand maneuvers onto the
+//! right-hand ones (sign of F*/M* flipped, wings swapped) before fitting, so its tables hold
+//! only the positive direction. A request of the opposite sign is generated as the mirror
+//! image: the deviation of `|F*|` with left and right wings swapped. Symmetric maneuvers have
+//! one table per direction (F_x forward/back, M_y up/down, F_z up); a request of the other sign
+//! is an error.
+//!
+//! ```
+//! use kinematics::maneuver::{GenerateOptions, Maneuver, ManeuverModel, ManeuverRequest, Strength};
+//! let model = ManeuverModel::seed_default();
+//! let req = ManeuverRequest::single(Maneuver::FzUp, Strength::FractionOfMax(0.5));
+//! let opts = GenerateOptions { close: false, ..GenerateOptions::default() };
+//! let out = model.generate(&req, &opts).unwrap();
+//! assert_eq!(out.applied_scale, 1.0);
+//! assert_eq!(out.sources[0].appendix, kinematics::maneuver::Appendix::E);
+//! ```
+
+use std::fmt;
+
+use thiserror::Error;
+
+use crate::fit::{FitError, periodic_closure};
+use crate::seed::{self, Provenance, SeedError};
+use crate::wingbeat::{Angle, PerAngle, PerWing, Stroke, StrokeCoeffs, Wing, WingCoeffs, Wingbeat};
+
+/// Which force or moment axis of the stroke-plane frame a maneuver acts on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Axis {
+    /// Force along x (forward).
+    ForceX,
+    /// Force along y.
+    ForceY,
+    /// Force along z (down; F_z up has F* < 0).
+    ForceZ,
+    /// Moment about x (roll).
+    MomentX,
+    /// Moment about y (pitch; pitch-up has M* > 0).
+    MomentY,
+    /// Moment about z (yaw).
+    MomentZ,
+}
+
+impl Axis {
+    /// `true` for the force axes (the strength is F*), `false` for moments (M*).
+    pub fn is_force(self) -> bool {
+        matches!(self, Axis::ForceX | Axis::ForceY | Axis::ForceZ)
+    }
+}
+
+/// The eight maneuvers with a trend table in the seed (§9.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Maneuver {
+    /// Force forward along x (F* > 0), symmetric.
+    FxForward,
+    /// Force backward along x (F* < 0), symmetric.
+    FxBack,
+    /// Side force along y (F* > 0 in the tables; the other side is mirrored), asymmetric.
+    Fy,
+    /// Upward force (F* < 0: z points down), symmetric.
+    FzUp,
+    /// Roll moment (M* > 0 in the tables; the other side is mirrored), asymmetric.
+    Mx,
+    /// Pitch-up moment (M* > 0), symmetric.
+    MyUp,
+    /// Pitch-down moment (M* < 0), symmetric.
+    MyDown,
+    /// Yaw moment (M* > 0 in the tables; the other side is mirrored), asymmetric.
+    Mz,
+}
+
+impl Maneuver {
+    /// All eight, in the order of the brief.
+    pub const ALL: [Maneuver; 8] = [
+        Maneuver::FxForward,
+        Maneuver::FxBack,
+        Maneuver::Fy,
+        Maneuver::FzUp,
+        Maneuver::Mx,
+        Maneuver::MyUp,
+        Maneuver::MyDown,
+        Maneuver::Mz,
+    ];
+
+    /// File and key name: `fx_forward`, `fx_back`, `fy`, `fz_up`, `mx`, `my_up`, `my_down`, `mz`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Maneuver::FxForward => "fx_forward",
+            Maneuver::FxBack => "fx_back",
+            Maneuver::Fy => "fy",
+            Maneuver::FzUp => "fz_up",
+            Maneuver::Mx => "mx",
+            Maneuver::MyUp => "my_up",
+            Maneuver::MyDown => "my_down",
+            Maneuver::Mz => "mz",
+        }
+    }
+
+    /// The seed's caption (`F_x forward`, …).
+    pub fn caption(self) -> &'static str {
+        match self {
+            Maneuver::FxForward => "F_x forward",
+            Maneuver::FxBack => "F_x back",
+            Maneuver::Fy => "F_y",
+            Maneuver::FzUp => "F_z up",
+            Maneuver::Mx => "M_x",
+            Maneuver::MyUp => "M_y up",
+            Maneuver::MyDown => "M_y down",
+            Maneuver::Mz => "M_z",
+        }
+    }
+
+    /// Parse a [`Maneuver::name`]; unknown names are an error.
+    pub fn from_name(name: &str) -> Result<Maneuver, ManeuverError> {
+        Maneuver::ALL
+            .into_iter()
+            .find(|m| m.name() == name)
+            .ok_or_else(|| ManeuverError::UnknownManeuver {
+                name: name.to_string(),
+            })
+    }
+
+    /// The force or moment axis.
+    pub fn axis(self) -> Axis {
+        match self {
+            Maneuver::FxForward | Maneuver::FxBack => Axis::ForceX,
+            Maneuver::Fy => Axis::ForceY,
+            Maneuver::FzUp => Axis::ForceZ,
+            Maneuver::Mx => Axis::MomentX,
+            Maneuver::MyUp | Maneuver::MyDown => Axis::MomentY,
+            Maneuver::Mz => Axis::MomentZ,
+        }
+    }
+
+    /// Sign of F*/M* covered by the trend table: +1 or −1 (stroke-plane frame, x forward,
+    /// z down).
+    pub fn direction(self) -> f64 {
+        match self {
+            Maneuver::FxBack | Maneuver::FzUp | Maneuver::MyDown => -1.0,
+            _ => 1.0,
+        }
+    }
+
+    /// `true` for symmetric maneuvers (one trend column per angle for both wings).
+    pub fn symmetric(self) -> bool {
+        !matches!(self, Maneuver::Fy | Maneuver::Mx | Maneuver::Mz)
+    }
+
+    /// `"F*"` or `"M*"`.
+    pub fn quantity(self) -> &'static str {
+        if self.axis().is_force() { "F*" } else { "M*" }
+    }
+}
+
+impl fmt::Display for Maneuver {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Which appendix of the seed a trend table comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Appendix {
+    /// Appendix D: the chapter-9 model (built with the erroneous rotational force).
+    D,
+    /// Appendix E: the corrected chapter-10 model.
+    E,
+}
+
+impl Appendix {
+    /// `"D"` or `"E"`.
+    pub fn letter(self) -> &'static str {
+        match self {
+            Appendix::D => "D",
+            Appendix::E => "E",
+        }
+    }
+}
+
+/// State of a table in the seed text.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TableStatus {
+    /// Transcribed verbatim.
+    Ok,
+    /// Entries or header scales repaired (listed in [`TrendTable::repairs`]).
+    Repaired,
+    /// Not usable (OCR damage or a defect of the seed); substituted in the default model.
+    Damaged,
+}
+
+/// One documented repair of a printed table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Repair {
+    /// Where (wing, angle, seed line or header).
+    pub location: String,
+    /// What is printed.
+    pub printed: String,
+    /// What is used.
+    pub used: String,
+    /// Why.
+    pub reason: String,
+}
+
+/// The range of a maneuver's non-dimensional force or moment in the seed's data.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrendRange {
+    /// Largest F* or M* (signed, dimensionless) of the maneuver group: `max_printed·10^exp`.
+    pub max: f64,
+    /// The seed's strongest wingbeat as a multiple of `max` (1.2, reduced for rig limits).
+    pub factor: f64,
+    /// The factor before rig-limit reduction (1.2).
+    pub factor_unlimited: f64,
+}
+
+/// Trend lines `b` of one maneuver: `Δa = b·F*` (rad per unit F* or M*).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrendTable {
+    /// The maneuver.
+    pub maneuver: Maneuver,
+    /// Source appendix.
+    pub appendix: Appendix,
+    /// Transcription status.
+    pub status: TableStatus,
+    /// True slopes per wing, angle and stroke (rad per unit F*/M*): printed × scale. For
+    /// symmetric maneuvers both wings hold the same column.
+    pub b: PerWing<WingCoeffs>,
+    /// The printed numbers (as in the seed, after documented repairs).
+    pub printed: PerWing<WingCoeffs>,
+    /// Header scale used per wing and angle (b = printed × scale).
+    pub scale: PerWing<PerAngle<f64>>,
+    /// Header scale as printed per wing and angle.
+    pub scale_printed: PerWing<PerAngle<f64>>,
+    /// Sample size printed under the table (None if not printed).
+    pub sample_size: Option<usize>,
+    /// Sample size stated in the prose (§9.2 or §10.2).
+    pub sample_size_prose: usize,
+    /// Maximum F*/M* and the seed's factor.
+    pub range: TrendRange,
+    /// Where the table is in the seed.
+    pub provenance: Provenance,
+    /// Documented repairs.
+    pub repairs: Vec<Repair>,
+    /// For damaged tables: what is wrong.
+    pub defect: Option<String>,
+    /// The file it was loaded from.
+    pub file: String,
+}
+
+/// A trend-table file that could not be used (damaged, counts wrong).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DamagedTable {
+    /// The maneuver.
+    pub maneuver: Maneuver,
+    /// The appendix of the damaged table.
+    pub appendix: Appendix,
+    /// What is wrong with it.
+    pub defect: String,
+    /// The appendix to take instead.
+    pub substitute: Appendix,
+    /// The table, if its coefficient arrays are complete (e.g. App. E M_x, a copy defect).
+    pub table: Option<TrendTable>,
+    /// The file.
+    pub file: String,
+}
+
+/// A loaded trend-table file.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TrendFile {
+    /// A usable table.
+    Usable(TrendTable),
+    /// A damaged table with the appendix to substitute.
+    Damaged(DamagedTable),
+}
+
+/// Which table a maneuver of a model uses, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ManeuverSource {
+    /// The maneuver.
+    pub maneuver: Maneuver,
+    /// The appendix whose table is used.
+    pub appendix: Appendix,
+    /// The file it was loaded from.
+    pub file: String,
+    /// If the model's primary appendix was replaced: the reason.
+    pub substituted: Option<String>,
+}
+
+impl fmt::Display for ManeuverSource {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}: Appendix {} ({})",
+            self.maneuver,
+            self.appendix.letter(),
+            self.file
+        )?;
+        if let Some(r) = &self.substituted {
+            write!(f, ", substituted: {r}")?;
+        }
+        Ok(())
+    }
+}
+
+/// Errors of the maneuvering model.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ManeuverError {
+    /// The maneuver name is not one of the eight.
+    #[error(
+        "unknown maneuver {name:?} (expected one of fx_forward, fx_back, fy, fz_up, mx, my_up, my_down, mz)"
+    )]
+    UnknownManeuver {
+        /// The name given.
+        name: String,
+    },
+    /// The requested strength is NaN or infinite.
+    #[error("maneuver {maneuver}: requested strength {value} is not finite")]
+    NonFinite {
+        /// The maneuver.
+        maneuver: Maneuver,
+        /// The value.
+        value: f64,
+    },
+    /// A symmetric maneuver was requested in the direction of the other table.
+    #[error(
+        "maneuver {maneuver}: {quantity} = {value} has the wrong sign (this table covers {quantity} of sign {direction:+}); use {other}"
+    )]
+    WrongDirection {
+        /// The maneuver.
+        maneuver: Maneuver,
+        /// F* or M*.
+        quantity: &'static str,
+        /// The requested value.
+        value: f64,
+        /// The sign the table covers.
+        direction: f64,
+        /// The maneuver covering the other sign.
+        other: &'static str,
+    },
+    /// The request has no components.
+    #[error("empty maneuver request")]
+    EmptyRequest,
+    /// The model has no table for the maneuver.
+    #[error("the model has no trend table for maneuver {maneuver}")]
+    MissingTable {
+        /// The maneuver.
+        maneuver: Maneuver,
+    },
+    /// The rig limits are not positive finite angles.
+    #[error("rig limit {name} = {value} rad is not a positive finite angle")]
+    InvalidLimit {
+        /// Which limit.
+        name: &'static str,
+        /// The value (rad).
+        value: f64,
+    },
+    /// Even the global wingbeat (zero deviation) exceeds the rig limits.
+    #[error(
+        "the global wingbeat exceeds the rig limit: {} wing {} reaches {:.2}° (limit {:.2}°)",
+        .hit.wing.name(), .hit.angle.name(), .hit.peak_rad.to_degrees(), .hit.limit_rad.to_degrees()
+    )]
+    GlobalExceedsLimits {
+        /// The violation.
+        hit: LimitHit,
+    },
+    /// The periodic closure failed.
+    #[error("periodic closure failed: {0}")]
+    Closure(#[from] FitError),
+    /// Loading a table failed.
+    #[error(transparent)]
+    Seed(#[from] SeedError),
+}
+
+/// Strength of one maneuver component.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Strength {
+    /// F* or M* directly (dimensionless, signed as in the stroke-plane frame).
+    Value(f64),
+    /// A fraction of the table's |F*max| in the maneuver's direction (1.0 = F*max; the seed's
+    /// strongest wingbeat is `range.factor`). Negative fractions mirror asymmetric maneuvers.
+    FractionOfMax(f64),
+}
+
+/// Which angles carry the deviation (§10.1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Variant {
+    /// All three angles.
+    #[default]
+    Full,
+    /// Only one angle deviates; the others stay at the global wingbeat.
+    Only(Angle),
+}
+
+/// A maneuver request: one or more components superposed linearly.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ManeuverRequest {
+    /// Components (maneuver and strength); the deviations `b·F*` are summed.
+    pub components: Vec<(Maneuver, Strength)>,
+    /// θ-only, η-only, φ-only or full.
+    pub variant: Variant,
+}
+
+impl ManeuverRequest {
+    /// One maneuver, all angles.
+    pub fn single(maneuver: Maneuver, strength: Strength) -> Self {
+        ManeuverRequest {
+            components: vec![(maneuver, strength)],
+            variant: Variant::Full,
+        }
+    }
+
+    /// The same request with another variant.
+    pub fn with_variant(mut self, variant: Variant) -> Self {
+        self.variant = variant;
+        self
+    }
+}
+
+/// Rig limits of §9.3 on the geometric wing angles of either wing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigLimits {
+    /// Largest admissible |φ| (rad); the seed: 90°.
+    pub stroke_max_rad: f64,
+    /// Largest admissible |θ| (rad); the seed: 30°.
+    pub deviation_max_rad: f64,
+}
+
+impl Default for RigLimits {
+    fn default() -> Self {
+        RigLimits {
+            stroke_max_rad: 90f64.to_radians(),
+            deviation_max_rad: 30f64.to_radians(),
+        }
+    }
+}
+
+impl RigLimits {
+    /// Limits given in degrees.
+    pub fn from_degrees(stroke_max_deg: f64, deviation_max_deg: f64) -> Self {
+        RigLimits {
+            stroke_max_rad: stroke_max_deg.to_radians(),
+            deviation_max_rad: deviation_max_deg.to_radians(),
+        }
+    }
+
+    fn validate(&self) -> Result<(), ManeuverError> {
+        for (name, v) in [
+            ("stroke_max_rad", self.stroke_max_rad),
+            ("deviation_max_rad", self.deviation_max_rad),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ManeuverError::InvalidLimit { name, value: v });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Options of [`ManeuverModel::generate`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GenerateOptions {
+    /// Rig limits; `None` disables the check.
+    pub limits: Option<RigLimits>,
+    /// Apply [`periodic_closure`] (default `true`; required before driving motors).
+    pub close: bool,
+    /// Samples per stroke for the limit check (default 512, plus both stroke ends).
+    pub samples_per_stroke: usize,
+    /// Bisection tolerance on the scale factor (default 1e-6).
+    pub scale_tolerance: f64,
+}
+
+impl Default for GenerateOptions {
+    fn default() -> Self {
+        GenerateOptions {
+            limits: Some(RigLimits::default()),
+            close: true,
+            samples_per_stroke: 512,
+            scale_tolerance: 1e-6,
+        }
+    }
+}
+
+/// A rig-limit violation: which wing and angle, its peak and the limit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LimitHit {
+    /// The wing.
+    pub wing: Wing,
+    /// The angle (stroke or deviation).
+    pub angle: Angle,
+    /// Peak |angle| of the unscaled request (rad).
+    pub peak_rad: f64,
+    /// The limit (rad).
+    pub limit_rad: f64,
+}
+
+/// The result of [`ManeuverModel::generate`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct GeneratedManeuver {
+    /// The wingbeat `a_glob + s·Σ b·F*` (closed if requested).
+    pub wingbeat: Wingbeat,
+    /// The requested components as F*/M* values (before limit scaling).
+    pub requested: Vec<(Maneuver, f64)>,
+    /// The components actually applied: `applied_scale × requested`.
+    pub applied: Vec<(Maneuver, f64)>,
+    /// The variant.
+    pub variant: Variant,
+    /// Scale on the deviation (1 if the rig limits were not hit).
+    pub applied_scale: f64,
+    /// The limit that forced the reduction (evaluated at scale 1), if any.
+    pub limited_by: Option<LimitHit>,
+    /// Which table each component used.
+    pub sources: Vec<ManeuverSource>,
+    /// Whether the periodic closure was applied.
+    pub closed: bool,
+}
+
+/// One model entry: a trend table and where it comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelEntry {
+    /// The table.
+    pub table: TrendTable,
+    /// Its source.
+    pub source: ManeuverSource,
+}
+
+/// The maneuvering flight model: global wingbeat plus one trend table per maneuver.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ManeuverModel {
+    /// The global wingbeat (Table 6.1), not closed.
+    pub global: Wingbeat,
+    /// Entries in [`Maneuver::ALL`] order (missing maneuvers are absent).
+    pub entries: Vec<ModelEntry>,
+}
+
+/// The embedded trend-table files: (maneuver, App. D text, App. E text).
+const EMBEDDED: [(Maneuver, &str, &str); 8] = [
+    (
+        Maneuver::FxForward,
+        include_str!("../../config/seed/appendix_d/fx_forward.toml"),
+        include_str!("../../config/seed/appendix_e/fx_forward.toml"),
+    ),
+    (
+        Maneuver::FxBack,
+        include_str!("../../config/seed/appendix_d/fx_back.toml"),
+        include_str!("../../config/seed/appendix_e/fx_back.toml"),
+    ),
+    (
+        Maneuver::Fy,
+        include_str!("../../config/seed/appendix_d/fy.toml"),
+        include_str!("../../config/seed/appendix_e/fy.toml"),
+    ),
+    (
+        Maneuver::FzUp,
+        include_str!("../../config/seed/appendix_d/fz_up.toml"),
+        include_str!("../../config/seed/appendix_e/fz_up.toml"),
+    ),
+    (
+        Maneuver::Mx,
+        include_str!("../../config/seed/appendix_d/mx.toml"),
+        include_str!("../../config/seed/appendix_e/mx.toml"),
+    ),
+    (
+        Maneuver::MyUp,
+        include_str!("../../config/seed/appendix_d/my_up.toml"),
+        include_str!("../../config/seed/appendix_e/my_up.toml"),
+    ),
+    (
+        Maneuver::MyDown,
+        include_str!("../../config/seed/appendix_d/my_down.toml"),
+        include_str!("../../config/seed/appendix_e/my_down.toml"),
+    ),
+    (
+        Maneuver::Mz,
+        include_str!("../../config/seed/appendix_d/mz.toml"),
+        include_str!("../../config/seed/appendix_e/mz.toml"),
+    ),
+];
+
+fn embedded_file(app: Appendix, m: Maneuver) -> String {
+    format!(
+        "config/seed/appendix_{}/{}.toml",
+        app.letter().to_lowercase(),
+        m.name()
+    )
+}
+
+impl ManeuverModel {
+    /// Build a model from the global wingbeat and trend files of a primary appendix, with
+    /// fallback files for damaged tables. `primary` and `fallback` are `(file name, text)`
+    /// pairs per maneuver.
+    pub fn from_files(
+        global: Wingbeat,
+        primary: &[(String, &str)],
+        fallback: &[(String, &str)],
+    ) -> Result<Self, ManeuverError> {
+        let mut entries = Vec::new();
+        for (file, text) in primary {
+            match seed::parse_trend_table(text, file)? {
+                TrendFile::Usable(t) => {
+                    let source = ManeuverSource {
+                        maneuver: t.maneuver,
+                        appendix: t.appendix,
+                        file: file.clone(),
+                        substituted: None,
+                    };
+                    entries.push(ModelEntry { table: t, source });
+                }
+                TrendFile::Damaged(d) => {
+                    let mut found = None;
+                    for (ffile, ftext) in fallback {
+                        if let TrendFile::Usable(t) = seed::parse_trend_table(ftext, ffile)?
+                            && t.maneuver == d.maneuver
+                            && t.appendix == d.substitute
+                        {
+                            found = Some((ffile.clone(), t));
+                            break;
+                        }
+                    }
+                    let (ffile, t) = found.ok_or(ManeuverError::MissingTable {
+                        maneuver: d.maneuver,
+                    })?;
+                    let source = ManeuverSource {
+                        maneuver: t.maneuver,
+                        appendix: t.appendix,
+                        file: ffile,
+                        substituted: Some(format!(
+                            "Appendix {} table unusable ({}): {}",
+                            d.appendix.letter(),
+                            d.file,
+                            d.defect
+                        )),
+                    };
+                    entries.push(ModelEntry { table: t, source });
+                }
+            }
+        }
+        entries.sort_by_key(|e| e.table.maneuver);
+        Ok(ManeuverModel { global, entries })
+    }
+
+    /// The corrected chapter-10 model (Appendix E, F*max and factors of §10.2), with
+    /// Appendix D substituted for the tables that are unusable in Appendix E
+    /// (F_x forward, M_x, M_y down, M_y up; see `docs/seed-data.md`).
+    pub fn seed_default() -> Self {
+        Self::embedded(Appendix::E)
+    }
+
+    /// The chapter-9 model (Appendix D, range lines of Appendix D).
+    pub fn seed_appendix_d() -> Self {
+        Self::embedded(Appendix::D)
+    }
+
+    fn embedded(app: Appendix) -> Self {
+        let files = |a: Appendix| -> Vec<(String, &'static str)> {
+            EMBEDDED
+                .iter()
+                .map(|(m, d, e)| (embedded_file(a, *m), if a == Appendix::D { *d } else { *e }))
+                .collect()
+        };
+        let fallback = files(Appendix::D);
+        // The embedded files are checked by unit tests; failure is a build defect.
+        match Self::from_files(seed::global_wingbeat(), &files(app), &fallback) {
+            Ok(m) => m,
+            Err(e) => panic!("embedded seed tables are invalid: {e}"),
+        }
+    }
+
+    /// The entry of `m`.
+    pub fn entry(&self, m: Maneuver) -> Result<&ModelEntry, ManeuverError> {
+        self.entries
+            .iter()
+            .find(|e| e.table.maneuver == m)
+            .ok_or(ManeuverError::MissingTable { maneuver: m })
+    }
+
+    /// The table of `m`.
+    pub fn table(&self, m: Maneuver) -> Result<&TrendTable, ManeuverError> {
+        self.entry(m).map(|e| &e.table)
+    }
+
+    /// Which table each maneuver uses.
+    pub fn sources(&self) -> Vec<ManeuverSource> {
+        self.entries.iter().map(|e| e.source.clone()).collect()
+    }
+
+    /// Resolve a strength to a signed F*/M* value.
+    pub fn resolve(&self, m: Maneuver, s: Strength) -> Result<f64, ManeuverError> {
+        let v = match s {
+            Strength::Value(v) => v,
+            Strength::FractionOfMax(x) => {
+                if !x.is_finite() {
+                    return Err(ManeuverError::NonFinite {
+                        maneuver: m,
+                        value: x,
+                    });
+                }
+                x * self.table(m)?.range.max
+            }
+        };
+        if !v.is_finite() {
+            return Err(ManeuverError::NonFinite {
+                maneuver: m,
+                value: v,
+            });
+        }
+        if m.symmetric() && v != 0.0 && v.signum() != m.direction() {
+            let other = match m {
+                Maneuver::FxForward => "fx_back",
+                Maneuver::FxBack => "fx_forward",
+                Maneuver::MyUp => "my_down",
+                Maneuver::MyDown => "my_up",
+                _ => "fz_down (no table in the seed: N = 10)",
+            };
+            return Err(ManeuverError::WrongDirection {
+                maneuver: m,
+                quantity: m.quantity(),
+                value: v,
+                direction: m.direction(),
+                other,
+            });
+        }
+        Ok(v)
+    }
+
+    /// The deviation `Σ b·F*` of a request (rad), per wing, angle and stroke, before the
+    /// variant is applied. Asymmetric components of the opposite sign are mirrored.
+    pub fn deviation(
+        &self,
+        components: &[(Maneuver, f64)],
+    ) -> Result<PerWing<WingCoeffs>, ManeuverError> {
+        let mut dev = zero_like(&self.global);
+        for &(m, v) in components {
+            let t = self.table(m)?;
+            let mirrored = !m.symmetric() && v.signum() != m.direction() && v != 0.0;
+            let mag = if mirrored { -v } else { v };
+            for wing in Wing::BOTH {
+                // Mirror: the left wing of a negative request is the right wing of the positive.
+                let src = if mirrored { wing.other() } else { wing };
+                for angle in Angle::ALL {
+                    for stroke in [Stroke::Down, Stroke::Up] {
+                        let b = t.b.get(src).get(angle).get(stroke);
+                        let d = dev.get_mut(wing).get_mut(angle).get_mut(stroke);
+                        for (di, bi) in d.iter_mut().zip(b) {
+                            *di += bi * mag;
+                        }
+                    }
+                }
+            }
+        }
+        Ok(dev)
+    }
+
+    /// Generate the maneuvering wingbeat of `req` (see the module docs).
+    pub fn generate(
+        &self,
+        req: &ManeuverRequest,
+        opts: &GenerateOptions,
+    ) -> Result<GeneratedManeuver, ManeuverError> {
+        if req.components.is_empty() {
+            return Err(ManeuverError::EmptyRequest);
+        }
+        let mut requested = Vec::with_capacity(req.components.len());
+        let mut sources = Vec::with_capacity(req.components.len());
+        for &(m, s) in &req.components {
+            requested.push((m, self.resolve(m, s)?));
+            sources.push(self.entry(m)?.source.clone());
+        }
+        let mut dev = self.deviation(&requested)?;
+        if let Variant::Only(keep) = req.variant {
+            for wing in Wing::BOTH {
+                for angle in Angle::ALL {
+                    if angle != keep {
+                        let c = dev.get_mut(wing).get_mut(angle);
+                        c.down.iter_mut().for_each(|x| *x = 0.0);
+                        c.up.iter_mut().for_each(|x| *x = 0.0);
+                    }
+                }
+            }
+        }
+        let build = |s: f64| -> Result<Wingbeat, ManeuverError> {
+            let wb = add_scaled(&self.global, &dev, s);
+            if opts.close {
+                Ok(periodic_closure(&wb)?)
+            } else {
+                Ok(wb)
+            }
+        };
+        let n = opts.samples_per_stroke.max(2);
+        let mut scale = 1.0;
+        let mut limited_by = None;
+        let full = build(1.0)?;
+        let wingbeat = match opts.limits {
+            None => full,
+            Some(lim) => {
+                lim.validate()?;
+                match worst_violation(&full, &lim, n) {
+                    None => full,
+                    Some(hit) => {
+                        let base = build(0.0)?;
+                        if let Some(h0) = worst_violation(&base, &lim, n) {
+                            return Err(ManeuverError::GlobalExceedsLimits { hit: h0 });
+                        }
+                        limited_by = Some(hit);
+                        // Bisection on the scale: lo feasible, hi infeasible.
+                        let (mut lo, mut hi) = (0.0f64, 1.0f64);
+                        let mut best = base;
+                        let tol = if opts.scale_tolerance > 0.0 {
+                            opts.scale_tolerance
+                        } else {
+                            1e-6
+                        };
+                        while hi - lo > tol {
+                            let mid = 0.5 * (lo + hi);
+                            let wb = build(mid)?;
+                            if worst_violation(&wb, &lim, n).is_none() {
+                                lo = mid;
+                                best = wb;
+                            } else {
+                                hi = mid;
+                            }
+                        }
+                        scale = lo;
+                        best
+                    }
+                }
+            }
+        };
+        let applied = requested.iter().map(|&(m, v)| (m, v * scale)).collect();
+        Ok(GeneratedManeuver {
+            wingbeat,
+            requested,
+            applied,
+            variant: req.variant,
+            applied_scale: scale,
+            limited_by,
+            sources,
+            closed: opts.close,
+        })
+    }
+
+    /// The seed's series of `steps` wingbeats for one maneuver (§9.3, §10.1: the RoboFly runs
+    /// use 20): strengths uniformly from 0 to `range.factor × F*max`, each generated with
+    /// `opts`.
+    pub fn series(
+        &self,
+        m: Maneuver,
+        steps: usize,
+        variant: Variant,
+        opts: &GenerateOptions,
+    ) -> Result<Vec<GeneratedManeuver>, ManeuverError> {
+        let t = self.table(m)?;
+        let top = t.range.factor;
+        (0..steps)
+            .map(|i| {
+                let x = if steps > 1 {
+                    top * i as f64 / (steps - 1) as f64
+                } else {
+                    top
+                };
+                self.generate(
+                    &ManeuverRequest::single(m, Strength::FractionOfMax(x)).with_variant(variant),
+                    opts,
+                )
+            })
+            .collect()
+    }
+}
+
+fn zero_like(wb: &Wingbeat) -> PerWing<WingCoeffs> {
+    PerWing::from_fn(|w| {
+        PerAngle::from_fn(|a| {
+            let c = wb.coeffs(w, a);
+            StrokeCoeffs {
+                down: vec![0.0; c.down.len()],
+                up: vec![0.0; c.up.len()],
+            }
+        })
+    })
+}
+
+fn add_scaled(global: &Wingbeat, dev: &PerWing<WingCoeffs>, s: f64) -> Wingbeat {
+    let mut wb = global.clone();
+    for wing in Wing::BOTH {
+        for angle in Angle::ALL {
+            for stroke in [Stroke::Down, Stroke::Up] {
+                let d = dev.get(wing).get(angle).get(stroke);
+                let c = wb.wings.get_mut(wing).get_mut(angle).get_mut(stroke);
+                if c.len() < d.len() {
+                    c.resize(d.len(), 0.0);
+                }
+                for (ci, di) in c.iter_mut().zip(d) {
+                    *ci += s * di;
+                }
+            }
+        }
+    }
+    wb
+}
+
+/// Peak |angle| of one wing and angle over both strokes (rad), sampled.
+pub fn peak_abs(wb: &Wingbeat, wing: Wing, angle: Angle, samples_per_stroke: usize) -> f64 {
+    let n = samples_per_stroke.max(2);
+    let mut peak = 0.0f64;
+    for stroke in [Stroke::Down, Stroke::Up] {
+        for i in 0..=n {
+            let x = -1.0 + 2.0 * i as f64 / n as f64;
+            let v = wb.angle_in_stroke(wing, angle, stroke, x)[0];
+            peak = peak.max(v.abs());
+        }
+    }
+    peak
+}
+
+/// The worst rig-limit violation of `wb` (largest peak/limit ratio), if any.
+pub fn worst_violation(
+    wb: &Wingbeat,
+    lim: &RigLimits,
+    samples_per_stroke: usize,
+) -> Option<LimitHit> {
+    let mut worst: Option<(f64, LimitHit)> = None;
+    for wing in Wing::BOTH {
+        for (angle, limit) in [
+            (Angle::Stroke, lim.stroke_max_rad),
+            (Angle::Deviation, lim.deviation_max_rad),
+        ] {
+            let peak = peak_abs(wb, wing, angle, samples_per_stroke);
+            // NaN peaks count as violations.
+            let exceeded = peak > limit || peak.is_nan();
+            if exceeded {
+                let ratio = if peak.is_nan() {
+                    f64::INFINITY
+                } else {
+                    peak / limit
+                };
+                if worst.as_ref().is_none_or(|(r, _)| ratio > *r) {
+                    worst = Some((
+                        ratio,
+                        LimitHit {
+                            wing,
+                            angle,
+                            peak_rad: peak,
+                            limit_rad: limit,
+                        },
+                    ));
+                }
+            }
+        }
+    }
+    worst.map(|(_, h)| h)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn raw() -> GenerateOptions {
+        GenerateOptions {
+            close: false,
+            ..GenerateOptions::default()
+        }
+    }
+
+    fn dev_of(model: &ManeuverModel, wb: &Wingbeat) -> PerWing<WingCoeffs> {
+        PerWing::from_fn(|w| {
+            PerAngle::from_fn(|a| {
+                let c = wb.coeffs(w, a);
+                let g = model.global.coeffs(w, a);
+                StrokeCoeffs {
+                    down: c.down.iter().zip(&g.down).map(|(x, y)| x - y).collect(),
+                    up: c.up.iter().zip(&g.up).map(|(x, y)| x - y).collect(),
+                }
+            })
+        })
+    }
+
+    #[test]
+    fn default_model_sources_are_reported() {
+        let m = ManeuverModel::seed_default();
+        assert_eq!(m.entries.len(), 8);
+        let src = |x: Maneuver| m.entry(x).unwrap().source.clone();
+        for x in [Maneuver::FxBack, Maneuver::Fy, Maneuver::FzUp, Maneuver::Mz] {
+            assert_eq!(src(x).appendix, Appendix::E, "{x}");
+            assert!(src(x).substituted.is_none());
+        }
+        for x in [
+            Maneuver::FxForward,
+            Maneuver::Mx,
+            Maneuver::MyDown,
+            Maneuver::MyUp,
+        ] {
+            let s = src(x);
+            assert_eq!(s.appendix, Appendix::D, "{x}");
+            assert!(
+                s.substituted.as_deref().unwrap().contains("Appendix E"),
+                "{s}"
+            );
+        }
+        let d = ManeuverModel::seed_appendix_d();
+        assert!(
+            d.entries
+                .iter()
+                .all(|e| e.source.appendix == Appendix::D && e.source.substituted.is_none())
+        );
+        // §10.2 maxima and factors in the default model.
+        let t = m.table(Maneuver::FzUp).unwrap();
+        assert_relative_eq!(t.range.max, -0.8327e-4, max_relative = 1e-12);
+        assert_relative_eq!(t.range.factor, 0.9333);
+        assert_eq!(t.sample_size, Some(405));
+        // Header scale applied: b = printed × 10³.
+        assert_relative_eq!(t.b.right.stroke.down[1], 5.1156e3, max_relative = 1e-12);
+        assert_eq!(t.printed.right.stroke.down[1], 5.1156);
+    }
+
+    #[test]
+    fn deviation_magnitudes_match_index_finding() {
+        // Δa = b·F* is of order 0.01–0.3 rad at F*max for the largest coefficients (App. E
+        // F_y η_L reaches 0.60 rad with its printed ·10⁴ header; see docs/seed-data.md).
+        for model in [
+            ManeuverModel::seed_default(),
+            ManeuverModel::seed_appendix_d(),
+        ] {
+            for e in &model.entries {
+                let t = &e.table;
+                let mut largest = 0.0f64;
+                for w in Wing::BOTH {
+                    for a in Angle::ALL {
+                        let c = t.b.get(w).get(a);
+                        for x in c.down.iter().chain(&c.up) {
+                            largest = largest.max((x * t.range.max).abs());
+                        }
+                    }
+                }
+                assert!(
+                    (0.01..=0.65).contains(&largest),
+                    "{} App. {}: largest |b·F*max| = {largest}",
+                    t.maneuver,
+                    t.appendix.letter()
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn symmetric_maneuvers_identical_wings() {
+        let model = ManeuverModel::seed_default();
+        for m in [
+            Maneuver::FxForward,
+            Maneuver::FxBack,
+            Maneuver::FzUp,
+            Maneuver::MyUp,
+            Maneuver::MyDown,
+        ] {
+            let g = model
+                .generate(
+                    &ManeuverRequest::single(m, Strength::FractionOfMax(0.7)),
+                    &raw(),
+                )
+                .unwrap();
+            assert_eq!(g.wingbeat.wings.left, g.wingbeat.wings.right, "{m}");
+            assert_ne!(g.wingbeat, model.global, "{m}");
+        }
+    }
+
+    #[test]
+    fn asymmetric_maneuvers_mirror_and_differ() {
+        let model = ManeuverModel::seed_default();
+        for m in [Maneuver::Fy, Maneuver::Mx, Maneuver::Mz] {
+            let pos = model
+                .generate(
+                    &ManeuverRequest::single(m, Strength::FractionOfMax(0.6)),
+                    &raw(),
+                )
+                .unwrap();
+            let neg = model
+                .generate(
+                    &ManeuverRequest::single(m, Strength::FractionOfMax(-0.6)),
+                    &raw(),
+                )
+                .unwrap();
+            assert_ne!(pos.wingbeat.wings.left, pos.wingbeat.wings.right, "{m}");
+            // The negative direction is the mirror image (wings swapped).
+            assert_eq!(neg.wingbeat, pos.wingbeat.swapped(), "{m}");
+        }
+    }
+
+    #[test]
+    fn roll_moves_supination_point_up_left_down_right() {
+        // §10.2 M_x: left supination point elevated, right one lowered below the stroke plane.
+        for model in [
+            ManeuverModel::seed_default(),
+            ManeuverModel::seed_appendix_d(),
+        ] {
+            let g = model
+                .generate(
+                    &ManeuverRequest::single(Maneuver::Mx, Strength::FractionOfMax(1.0)),
+                    &raw(),
+                )
+                .unwrap();
+            let d = dev_of(&model, &g.wingbeat);
+            // Pₙ(1) = 1: the value at the end of the downstroke is the sum of the coefficients.
+            let sup = |w: Wing| d.get(w).deviation.down.iter().sum::<f64>();
+            assert!(
+                sup(Wing::Left) > 0.0,
+                "left Δθ at supination {}",
+                sup(Wing::Left)
+            );
+            assert!(
+                sup(Wing::Right) < 0.0,
+                "right Δθ at supination {}",
+                sup(Wing::Right)
+            );
+        }
+    }
+
+    #[test]
+    fn fz_up_increases_stroke_amplitude() {
+        // F* < 0 for F_z up: the stroke amplitude (−a₁ down, +a₁ up) grows.
+        let model = ManeuverModel::seed_default();
+        let g = model
+            .generate(
+                &ManeuverRequest::single(Maneuver::FzUp, Strength::FractionOfMax(0.5)),
+                &raw(),
+            )
+            .unwrap();
+        let phi = &g.wingbeat.wings.right.stroke;
+        let gphi = &model.global.wings.right.stroke;
+        assert!(-phi.down[1] > -gphi.down[1]);
+        assert!(phi.up[1] > gphi.up[1]);
+    }
+
+    #[test]
+    fn pitch_maneuvers_shift_mean_stroke_angle() {
+        // §10.2: M_y down shifts the mean stroke angle backwards (φ > 0 is behind), M_y up
+        // forwards: checks the sign convention of M*max.
+        let model = ManeuverModel::seed_default();
+        for (m, sign) in [(Maneuver::MyDown, 1.0), (Maneuver::MyUp, -1.0)] {
+            let g = model
+                .generate(
+                    &ManeuverRequest::single(m, Strength::FractionOfMax(1.0)),
+                    &raw(),
+                )
+                .unwrap();
+            let d = dev_of(&model, &g.wingbeat);
+            let dmean = model.global.down_up * d.right.stroke.down[0]
+                + (1.0 - model.global.down_up) * d.right.stroke.up[0];
+            assert!(dmean * sign > 0.0, "{m}: Δφ mean {dmean}");
+        }
+    }
+
+    #[test]
+    fn zero_strength_is_global() {
+        let model = ManeuverModel::seed_default();
+        let g = model
+            .generate(
+                &ManeuverRequest::single(Maneuver::Mz, Strength::Value(0.0)),
+                &raw(),
+            )
+            .unwrap();
+        assert_eq!(g.wingbeat, model.global);
+        assert_eq!(g.applied_scale, 1.0);
+        assert!(g.limited_by.is_none());
+    }
+
+    #[test]
+    #[ignore = "needs fit::periodic_closure"]
+    fn zero_strength_is_closed_global() {
+        let model = ManeuverModel::seed_default();
+        let g = model
+            .generate(
+                &ManeuverRequest::single(Maneuver::FxBack, Strength::Value(0.0)),
+                &GenerateOptions::default(),
+            )
+            .unwrap();
+        let closed = periodic_closure(&model.global).unwrap();
+        assert_eq!(g.wingbeat, closed);
+        assert!(g.closed);
+        assert!(g.wingbeat.max_jump(1) < 1e-6 * 2.0 * std::f64::consts::PI * 189.0);
+    }
+
+    #[test]
+    fn superposition_is_linear() {
+        let model = ManeuverModel::seed_default();
+        let opts = GenerateOptions {
+            limits: None,
+            ..raw()
+        };
+        let a = (Maneuver::FzUp, Strength::Value(-0.3e-4));
+        let b = (Maneuver::Mz, Strength::Value(0.2e-4));
+        let ga = model
+            .generate(
+                &ManeuverRequest {
+                    components: vec![a],
+                    variant: Variant::Full,
+                },
+                &opts,
+            )
+            .unwrap();
+        let gb = model
+            .generate(
+                &ManeuverRequest {
+                    components: vec![b],
+                    variant: Variant::Full,
+                },
+                &opts,
+            )
+            .unwrap();
+        let gab = model
+            .generate(
+                &ManeuverRequest {
+                    components: vec![a, b],
+                    variant: Variant::Full,
+                },
+                &opts,
+            )
+            .unwrap();
+        let (da, db, dab) = (
+            dev_of(&model, &ga.wingbeat),
+            dev_of(&model, &gb.wingbeat),
+            dev_of(&model, &gab.wingbeat),
+        );
+        for w in Wing::BOTH {
+            for an in Angle::ALL {
+                for s in [Stroke::Down, Stroke::Up] {
+                    let (x, y, z) = (
+                        da.get(w).get(an).get(s),
+                        db.get(w).get(an).get(s),
+                        dab.get(w).get(an).get(s),
+                    );
+                    for i in 0..x.len() {
+                        assert_relative_eq!(z[i], x[i] + y[i], epsilon = 1e-12);
+                    }
+                }
+            }
+        }
+        assert_eq!(gab.sources.len(), 2);
+    }
+
+    #[test]
+    fn variants_change_only_their_angle() {
+        let model = ManeuverModel::seed_default();
+        for keep in Angle::ALL {
+            let g = model
+                .generate(
+                    &ManeuverRequest::single(Maneuver::Fy, Strength::FractionOfMax(0.8))
+                        .with_variant(Variant::Only(keep)),
+                    &GenerateOptions {
+                        limits: None,
+                        ..raw()
+                    },
+                )
+                .unwrap();
+            for w in Wing::BOTH {
+                for a in Angle::ALL {
+                    let same = g.wingbeat.coeffs(w, a) == model.global.coeffs(w, a);
+                    assert_eq!(same, a != keep, "keep {keep:?}, {w:?} {a:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn limit_reduction_respects_limit_and_is_reported() {
+        let model = ManeuverModel::seed_default();
+        // F_z up at 1.2 F*max exceeds 90° stroke (the seed reduced it to 0.9333).
+        let g = model
+            .generate(
+                &ManeuverRequest::single(Maneuver::FzUp, Strength::FractionOfMax(1.2)),
+                &raw(),
+            )
+            .unwrap();
+        let hit = g.limited_by.expect("limit must be reported");
+        assert_eq!(hit.angle, Angle::Stroke);
+        assert!(hit.peak_rad > hit.limit_rad);
+        assert!(
+            g.applied_scale < 1.0 && g.applied_scale > 0.5,
+            "{}",
+            g.applied_scale
+        );
+        // The seed's factor 0.9333 at the granularity of 1/15: the reduced strength lies between.
+        let frac = 1.2 * g.applied_scale;
+        assert!(frac > 0.9333 && frac < 1.0, "effective fraction {frac}");
+        for w in Wing::BOTH {
+            assert!(peak_abs(&g.wingbeat, w, Angle::Stroke, 512) <= hit.limit_rad);
+        }
+        // Just above the applied scale the limit is exceeded: the reduction is tight.
+        let g2 = model
+            .generate(
+                &ManeuverRequest::single(
+                    Maneuver::FzUp,
+                    Strength::FractionOfMax(1.2 * (g.applied_scale + 1e-3)),
+                ),
+                &raw(),
+            )
+            .unwrap();
+        assert!(g2.limited_by.is_some());
+        assert_relative_eq!(g.applied[0].1, g.requested[0].1 * g.applied_scale);
+        // Custom limits.
+        let tight = GenerateOptions {
+            limits: Some(RigLimits::from_degrees(80.0, 30.0)),
+            ..raw()
+        };
+        let g3 = model
+            .generate(
+                &ManeuverRequest::single(Maneuver::FzUp, Strength::FractionOfMax(1.2)),
+                &tight,
+            )
+            .unwrap();
+        assert!(g3.applied_scale < g.applied_scale);
+    }
+
+    #[test]
+    fn mz_right_wing_limit_matches_seed_factor() {
+        // The App. E M_z header repair: right-wing φ hits 90° between 0.9333 and 1.0 M*max.
+        let model = ManeuverModel::seed_default();
+        let at = |f: f64| {
+            model
+                .generate(
+                    &ManeuverRequest::single(Maneuver::Mz, Strength::FractionOfMax(f)),
+                    &raw(),
+                )
+                .unwrap()
+        };
+        assert!(at(0.9333).limited_by.is_none());
+        let h = at(1.0).limited_by.unwrap();
+        assert_eq!((h.wing, h.angle), (Wing::Right, Angle::Stroke));
+    }
+
+    #[test]
+    fn invalid_requests_are_errors() {
+        let model = ManeuverModel::seed_default();
+        let e = model
+            .generate(
+                &ManeuverRequest::single(Maneuver::Fy, Strength::Value(f64::NAN)),
+                &raw(),
+            )
+            .unwrap_err();
+        assert!(
+            matches!(
+                e,
+                ManeuverError::NonFinite {
+                    maneuver: Maneuver::Fy,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let e = model
+            .generate(
+                &ManeuverRequest::single(Maneuver::FxForward, Strength::Value(-1e-5)),
+                &raw(),
+            )
+            .unwrap_err();
+        assert!(matches!(e, ManeuverError::WrongDirection { .. }), "{e}");
+        assert!(e.to_string().contains("fx_back"));
+        assert!(matches!(
+            Maneuver::from_name("fz_down"),
+            Err(ManeuverError::UnknownManeuver { .. })
+        ));
+        assert_eq!(Maneuver::from_name("my_up").unwrap(), Maneuver::MyUp);
+        let e = model
+            .generate(
+                &ManeuverRequest {
+                    components: vec![],
+                    variant: Variant::Full,
+                },
+                &raw(),
+            )
+            .unwrap_err();
+        assert_eq!(e, ManeuverError::EmptyRequest);
+        let bad = GenerateOptions {
+            limits: Some(RigLimits::from_degrees(f64::NAN, 30.0)),
+            ..raw()
+        };
+        let e = model
+            .generate(
+                &ManeuverRequest::single(Maneuver::Fy, Strength::FractionOfMax(0.1)),
+                &bad,
+            )
+            .unwrap_err();
+        assert!(matches!(e, ManeuverError::InvalidLimit { .. }));
+    }
+
+    #[test]
+    fn series_spans_zero_to_factor() {
+        let model = ManeuverModel::seed_default();
+        let s = model
+            .series(Maneuver::FxBack, 20, Variant::Full, &raw())
+            .unwrap();
+        assert_eq!(s.len(), 20);
+        assert_eq!(s[0].wingbeat, model.global);
+        let t = model.table(Maneuver::FxBack).unwrap();
+        assert_relative_eq!(
+            s[19].requested[0].1,
+            1.2 * t.range.max,
+            max_relative = 1e-12
+        );
+    }
+}

@@ -12,7 +12,10 @@
 use thiserror::Error;
 use toml::{Table, Value};
 
-use crate::wingbeat::{Angle, PerWing, Stroke, StrokeCoeffs, Wing, WingCoeffs, Wingbeat};
+use crate::maneuver::{
+    Appendix, DamagedTable, Maneuver, Repair, TableStatus, TrendFile, TrendRange, TrendTable,
+};
+use crate::wingbeat::{Angle, PerAngle, PerWing, Stroke, StrokeCoeffs, Wing, WingCoeffs, Wingbeat};
 
 /// The embedded text of `config/seed/global_wingbeat.toml`.
 pub const GLOBAL_WINGBEAT_TOML: &str = include_str!("../../config/seed/global_wingbeat.toml");
@@ -176,7 +179,7 @@ pub(crate) struct Node<'a> {
     pub table: &'a Table,
 }
 
-#[allow(dead_code)] // some accessors are used by the trend-table loader only
+#[allow(dead_code)] // a few accessors are kept for symmetry (opt_sub, opt_f64)
 impl<'a> Node<'a> {
     pub fn root(file: &'a str, table: &'a Table) -> Self {
         Node {
@@ -524,6 +527,257 @@ pub fn parse_global_wingbeat_with_provenance(
         },
         provenance,
     ))
+}
+
+/// Parse one trend-table file (format of `config/seed/appendix_{d,e}/<maneuver>.toml`,
+/// written by `config/seed/extract_trend_tables.py`).
+///
+/// Top level: `maneuver`, `appendix` (`"D"`/`"E"`), `status` (`ok`, `repaired`, `damaged`),
+/// `symmetric`, for damaged tables `defect` and `substitute`; tables `[provenance]`,
+/// `[sample]` (`n_table`, `n_prose`), `[range]` (`max_printed`, `max_exponent`, `factor`,
+/// `factor_unlimited`, …), one column table per wing (`both` for symmetric maneuvers, else
+/// `left` and `right`) and angle with `header`, `scale_printed`, `scale` and `down`/`up` (the
+/// printed numbers; b = printed × scale), and `[[repairs]]`. A damaged table may hold `raw`
+/// instead of `down`/`up`. Wrong counts, non-numbers and NaN are errors naming the file,
+/// maneuver, wing, angle, stroke and row.
+pub fn parse_trend_table(text: &str, file: &str) -> Result<TrendFile, SeedError> {
+    let table = parse_toml(text, file)?;
+    let root = Node::root(file, &table);
+    root.only(&[
+        "maneuver",
+        "appendix",
+        "status",
+        "symmetric",
+        "defect",
+        "substitute",
+        "provenance",
+        "sample",
+        "range",
+        "both",
+        "left",
+        "right",
+        "repairs",
+    ])?;
+    let mname = root.str("maneuver")?;
+    let maneuver = Maneuver::from_name(mname).map_err(|_| {
+        root.bad_choice(
+            "maneuver",
+            mname,
+            "fx_forward, fx_back, fy, fz_up, mx, my_up, my_down, mz",
+        )
+    })?;
+    let appendix = parse_appendix(&root, "appendix")?;
+    let status = match root.str("status")? {
+        "ok" => TableStatus::Ok,
+        "repaired" => TableStatus::Repaired,
+        "damaged" => TableStatus::Damaged,
+        other => return Err(root.bad_choice("status", other, "ok, repaired, damaged")),
+    };
+    let symmetric = root.bool("symmetric")?;
+    if symmetric != maneuver.symmetric() {
+        return Err(root.bad_choice(
+            "symmetric",
+            &symmetric.to_string(),
+            if maneuver.symmetric() {
+                "true for this maneuver"
+            } else {
+                "false for this maneuver"
+            },
+        ));
+    }
+    let provenance = parse_provenance(&root.sub("provenance")?)?;
+    let sample = root.sub("sample")?;
+    sample.only(&["n_table", "n_prose", "prose_section"])?;
+    let sample_size = match sample.opt("n_table") {
+        None => None,
+        Some(_) => Some(sample.usize("n_table")?),
+    };
+    let sample_size_prose = sample.usize("n_prose")?;
+    let range_node = root.sub("range")?;
+    range_node.only(&[
+        "quantity",
+        "max_printed",
+        "max_exponent",
+        "factor",
+        "factor_unlimited",
+        "source",
+        "range_line",
+        "range_line_max_printed",
+        "factor_prose",
+        "notes",
+    ])?;
+    let quantity = range_node.str("quantity")?;
+    if quantity != maneuver.quantity() {
+        return Err(range_node.bad_choice("quantity", quantity, maneuver.quantity()));
+    }
+    let max_printed = range_node.f64("max_printed")?;
+    let max_exponent = range_node.f64("max_exponent")?;
+    let max = max_printed * 10f64.powf(max_exponent);
+    if max == 0.0 || max.signum() != maneuver.direction() {
+        return Err(range_node.out_of_range(
+            "max_printed",
+            max_printed,
+            format!(
+                "sign must be {:+} for maneuver {maneuver}",
+                maneuver.direction()
+            ),
+        ));
+    }
+    let factor = range_node.f64("factor")?;
+    let factor_unlimited = range_node.f64("factor_unlimited")?;
+    for (k, v) in [("factor", factor), ("factor_unlimited", factor_unlimited)] {
+        if v <= 0.0 {
+            return Err(range_node.out_of_range(k, v, "must be > 0"));
+        }
+    }
+    let range = TrendRange {
+        max,
+        factor,
+        factor_unlimited,
+    };
+    let mut repairs = Vec::new();
+    if let Some(v) = root.opt("repairs") {
+        let arr = v
+            .as_array()
+            .ok_or_else(|| root.wrong_type("repairs", "an array of tables", v))?;
+        for (i, r) in arr.iter().enumerate() {
+            let t = r
+                .as_table()
+                .ok_or_else(|| root.wrong_type("repairs", "an array of tables", v))?;
+            let n = Node {
+                file,
+                path: format!("repairs[{i}]"),
+                table: t,
+            };
+            n.only(&["where", "printed", "used", "why"])?;
+            repairs.push(Repair {
+                location: n.str("where")?.to_string(),
+                printed: n.str("printed")?.to_string(),
+                used: n.str("used")?.to_string(),
+                reason: n.str("why")?.to_string(),
+            });
+        }
+    }
+    let defect = root.opt_str("defect")?.map(str::to_string);
+    let damaged = status == TableStatus::Damaged;
+    if damaged && defect.is_none() {
+        return Err(root.missing("defect"));
+    }
+    // Columns.
+    let wing_keys: &[&str] = if symmetric {
+        &["both"]
+    } else {
+        &["left", "right"]
+    };
+    for k in ["both", "left", "right"] {
+        if !wing_keys.contains(&k) && root.opt(k).is_some() {
+            return Err(SeedError::UnknownKey {
+                file: file.to_string(),
+                table: String::new(),
+                key: k.to_string(),
+            });
+        }
+    }
+    let mut b: PerWing<WingCoeffs> = PerWing::default();
+    let mut printed: PerWing<WingCoeffs> = PerWing::default();
+    let mut scale: PerWing<PerAngle<f64>> = PerWing::default();
+    let mut scale_printed: PerWing<PerAngle<f64>> = PerWing::default();
+    let mut complete = true;
+    for &wk in wing_keys {
+        let wnode = root.sub(wk)?;
+        wnode.only(&["stroke", "deviation", "rotation"])?;
+        for angle in Angle::ALL {
+            let anode = wnode.sub(angle.name())?;
+            anode.only(&[
+                "header",
+                "scale_printed",
+                "scale",
+                "seed_lines",
+                "down",
+                "up",
+                "raw",
+            ])?;
+            anode.str("header")?;
+            let sp = anode.f64("scale_printed")?;
+            let sc = anode.f64("scale")?;
+            if sc <= 0.0 {
+                return Err(anode.out_of_range("scale", sc, "must be > 0"));
+            }
+            if damaged && anode.opt("down").is_none() && anode.opt("raw").is_some() {
+                complete = false;
+                continue;
+            }
+            let mut pc = StrokeCoeffs::default();
+            for stroke in [Stroke::Down, Stroke::Up] {
+                let loc = ColumnLoc {
+                    file,
+                    maneuver: maneuver.name(),
+                    wing: wk,
+                    angle,
+                    stroke,
+                };
+                *pc.get_mut(stroke) = anode.column(stroke.name(), seed_count(angle), loc)?;
+            }
+            let bc = StrokeCoeffs {
+                down: pc.down.iter().map(|x| x * sc).collect(),
+                up: pc.up.iter().map(|x| x * sc).collect(),
+            };
+            let wings: &[Wing] = match wk {
+                "left" => &[Wing::Left],
+                "right" => &[Wing::Right],
+                _ => &Wing::BOTH,
+            };
+            for &w in wings {
+                *b.get_mut(w).get_mut(angle) = bc.clone();
+                *printed.get_mut(w).get_mut(angle) = pc.clone();
+                *scale.get_mut(w).get_mut(angle) = sc;
+                *scale_printed.get_mut(w).get_mut(angle) = sp;
+            }
+        }
+    }
+    let table = TrendTable {
+        maneuver,
+        appendix,
+        status,
+        b,
+        printed,
+        scale,
+        scale_printed,
+        sample_size,
+        sample_size_prose,
+        range,
+        provenance,
+        repairs,
+        defect: defect.clone(),
+        file: file.to_string(),
+    };
+    if damaged {
+        let substitute = parse_appendix(&root, "substitute")?;
+        return Ok(TrendFile::Damaged(DamagedTable {
+            maneuver,
+            appendix,
+            defect: defect.unwrap_or_default(),
+            substitute,
+            table: complete.then_some(table),
+            file: file.to_string(),
+        }));
+    }
+    if root.opt("substitute").is_some() {
+        return Err(SeedError::UnknownKey {
+            file: file.to_string(),
+            table: String::new(),
+            key: "substitute (only for status = \"damaged\")".to_string(),
+        });
+    }
+    Ok(TrendFile::Usable(table))
+}
+
+fn parse_appendix(node: &Node<'_>, key: &str) -> Result<Appendix, SeedError> {
+    match node.str(key)? {
+        "D" => Ok(Appendix::D),
+        "E" => Ok(Appendix::E),
+        other => Err(node.bad_choice(key, other, "D, E")),
+    }
 }
 
 /// The seed's global average wingbeat (Table 6.1), embedded from
