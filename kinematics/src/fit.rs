@@ -1817,6 +1817,25 @@ mod tests {
     }
 
     #[test]
+    fn dependent_constraints_are_an_error_not_a_panic() {
+        // Order 4 with mirror ends on 2 pieces: 15 conditions on 10 coefficients.
+        let t: Vec<f64> = (0..40).map(|i| i as f64 / 39.0).collect();
+        let y: Vec<f64> = t.iter().map(|t| (3.0 * t).sin()).collect();
+        let opts = FitOptions {
+            ends: EndCondition::Mirror,
+            ..FitOptions::default()
+        };
+        let e = fit_sequence(&t, &y, &[0.0, 0.5, 1.0], 4, &opts).unwrap_err();
+        match &e {
+            FitError::Singular { what } => assert!(what.contains("sequence end"), "{what}"),
+            other => panic!("unexpected {other:?}"),
+        }
+        // The same with free ends is solvable: one quartic across both pieces.
+        let fit = fit_sequence(&t, &y, &[0.0, 0.5, 1.0], 4, &FitOptions::default()).unwrap();
+        assert!(fit.max_boundary_jump[4] < 1e-9);
+    }
+
+    #[test]
     fn samples_outside_the_boundaries_are_counted_not_used() {
         let t: Vec<f64> = (0..60).map(|i| i as f64 / 50.0).collect();
         let y: Vec<f64> = t.iter().map(|t| t * t).collect();

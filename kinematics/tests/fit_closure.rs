@@ -291,8 +291,8 @@ fn restricted_fit_is_c4_at_internal_boundaries_with_unequal_strokes() {
                 );
             }
         }
-        for k in 0..5 {
-            assert!(fit.max_boundary_jump[k] / scale[k] < 1e-9);
+        for (jump, sc) in fit.max_boundary_jump.iter().zip(scale) {
+            assert!(jump / sc < 1e-9);
         }
         assert!(fit.rms_residual_rad < 5e-3, "rms {}", fit.rms_residual_rad);
         // Wingbeat view: supination is an internal boundary of the sequence.
@@ -308,8 +308,9 @@ fn restricted_fit_is_c4_at_internal_boundaries_with_unequal_strokes() {
                 frequency_hz: 1.0 / periods[j],
             };
             let jump = wb.continuity()[0];
-            for k in 0..5 {
-                assert!(jump.mid[k].abs() / scale[k] < 1e-9, "wingbeat {j} k={k}");
+            assert_eq!(jump.wing, Wing::Left);
+            for (k, (m, sc)) in jump.mid.iter().zip(scale).enumerate() {
+                assert!(m.abs() / sc < 1e-9, "wingbeat {j} k={k}");
             }
         }
     }
@@ -546,5 +547,45 @@ fn closer_reuses_operators_across_maneuvers() {
         let sum =
             closed_base.wings.right.deviation.down[i] + closed_offset.wings.right.deviation.down[i];
         assert!((last.wings.right.deviation.down[i] - sum).abs() < 1e-13);
+    }
+}
+
+#[test]
+fn long_sequence_fits_without_loss_of_accuracy() {
+    // 80 wingbeats (160 strokes), orders 14: 2400 coefficients, 795 constraints.
+    let n_wb = 80;
+    let mut boundaries = vec![0.0];
+    for j in 0..n_wb {
+        let p = 5.3e-3 * (1.0 + 0.05 * (j as f64 * 0.9).sin());
+        let d = 0.56 + 0.03 * (j as f64 * 1.3).cos();
+        let t0 = *boundaries.last().unwrap();
+        boundaries.push(t0 + d * p);
+        boundaries.push(t0 + p);
+    }
+    let end = *boundaries.last().unwrap();
+    let times = jittered_times(end, 40 * n_wb);
+    let y: Vec<f64> = times.iter().map(|&t| synthetic(t)).collect();
+    let t0 = std::time::Instant::now();
+    let fit = fit_sequence(&times, &y, &boundaries, 14, &FitOptions::default()).unwrap();
+    eprintln!(
+        "{} strokes, {} samples: fit in {:?} (debug build), rms {:.2e} rad",
+        fit.pieces.len(),
+        times.len(),
+        t0.elapsed(),
+        fit.rms_residual_rad
+    );
+    assert_eq!(fit.pieces.len(), 2 * n_wb);
+    assert!(fit.rms_residual_rad < 1e-3, "{}", fit.rms_residual_rad);
+    let mut scale = [0.0f64; 5];
+    for p in &fit.pieces {
+        for i in 0..=20 {
+            let v = p.eval_x(-1.0 + i as f64 / 10.0);
+            for (s, vk) in scale.iter_mut().zip(v) {
+                *s = s.max(vk.abs());
+            }
+        }
+    }
+    for (k, (j, s)) in fit.max_boundary_jump.iter().zip(scale).enumerate() {
+        assert!(j / s < 1e-9, "k={k}: relative jump {:e}", j / s);
     }
 }
