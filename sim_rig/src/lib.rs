@@ -1,1 +1,36 @@
-//! Simulated rig (in progress).
+//! Deterministic simulated RoboFly rig.
+//!
+//! `sim_rig` stands in for the real rig in CI and for users without a tank: two wings in oil,
+//! each driven by a stepper (stroke φ) and two digital servos (deviation θ, rotation η), a base
+//! plate on a 6-axis force/torque sensor, and a truth model of the loads that is deliberately
+//! richer than the quasi-steady predictor of the `kinematics` crate.
+//!
+//! * [`calibration`] — servo pulse → angle tables (bias line + µs↔degree pairs).
+//! * [`servo`] — digital servo: 50 Hz pulse frames, deadband, second-order response, slew limit.
+//! * [`stepper`] — open-loop stepper: step-rate/torque envelope, lost steps.
+//! * [`motor_map`] — joint angle → stepper index and servo pulse (shared with the real rig).
+//! * [`loads`] — the truth model: quasi-steady loads of the kinematics crate, added mass,
+//!   moving centre of pressure, Wagner lag, wing inertia, gravity and buoyancy; sensor frame.
+//! * [`sensor`] — the 6-axis force/torque transducer.
+//! * [`faults`] — actuator faults (stuck servo, lost steps) injected by configuration.
+//! * [`config`] — [`RigConfig`] (TOML, defaults from the seed).
+//! * [`rig`] — [`Rig::step`]: commands → measurements.
+//!
+//! The library is pure: no wall clock, no I/O. Simulated time advances only through `step`.
+#![warn(missing_docs)]
+
+pub mod calibration;
+pub mod config;
+pub mod faults;
+pub mod loads;
+pub mod motor_map;
+pub mod rig;
+pub mod sensor;
+pub mod servo;
+pub mod stepper;
+pub mod units;
+
+pub use config::{ConfigError, RigConfig};
+pub use loads::{LoadParts, Wrench};
+pub use motor_map::{Commands, MotorMap, MotorMapError, WingCommand};
+pub use rig::{Measurements, Rig, RigError, TruthLoads, WingFlags};

@@ -1,0 +1,531 @@
+//! The truth model of the loads on the sensor.
+//!
+//! Per wing, in stroke-plane coordinates about the wing joint, then summed in the rig frame and
+//! transformed to the sensor frame ([`RigGeometry::to_sensor`]):
+//!
+//! * **Quasi-steady** translational + rotational forces: [`kinematics::quasi_steady::QsModel`],
+//!   unchanged (with every extra off the rig's hydrodynamic load *is* the QS prediction).
+//! * **Moving centre of pressure** (Dickinson, Lehmann & Sane 1999, Science 284:1954): the
+//!   translational force of each element acts at `x̂_cp = 0.82·α̂/π + 0.05` chords behind the
+//!   leading edge instead of on the span axis: extra pitching moment `−c(f − x̂_cp)·F_z` about
+//!   the span axis per element (`f`: pitch axis behind the leading edge, in chords).
+//! * **Wagner lag** of the circulatory (translational) load: first-order lag in the wing
+//!   frame, `dL/ds = (L_qs − L)/s₀` over semichords travelled `ds/dt = 2U(r₂)/c̄`.
+//! * **Added mass** (Sane & Dickinson 2002, J. Exp. Biol. 205:1087, their eq. for `F_a`,
+//!   per element): normal force `−(π/4)ρc²Δr·u̇_n` at mid-chord, with `u̇_n` the rate of the
+//!   normal velocity of the mid-chord point in the wing frame, `u̇_n = ω̇_x r − ω̇_y x_mc`
+//!   (wing-frame components; the centripetal terms cancel), plus the pure pitching couple
+//!   `−(π/128)ρc⁴Δr·ω̇_y`. For a flat stroke with pitch this is S&D's
+//!   `ρπc²/4·(φ̈ sin α + φ̇ α̇ cos α)·r` and `−ρπc³/16·α̈` terms (axis at quarter chord).
+//! * **Wing inertia**: `F = −m a_c`, `M_O = −(J ω̇ + ω × Jω)` (Euler, wing frame, about the
+//!   joint) with the plate's mass and inertia tensor from the planform.
+//! * **Gravity and buoyancy**: `(m − ρ_f V) g` at the plate's centroid.
+
+use kinematics::frames::{BodyGeometry, StrokePlane, WingPose, rot_x, rot_y, rot_z};
+use kinematics::quasi_steady::{
+    BodyMotion, CoefficientTable, ForceCoefficients, QsConfig, QsModel, RotationalRate, SEED_C_ROT,
+};
+use kinematics::wingbeat::{PerWing, Wing, WingState};
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::config::{ConfigError, RigConfig};
+
+/// A force and a moment (N, N·m) in some frame about some point.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Wrench {
+    /// Force (N).
+    pub force: Vector3<f64>,
+    /// Moment (N·m).
+    pub moment: Vector3<f64>,
+}
+
+impl Wrench {
+    /// Zero.
+    pub const ZERO: Wrench = Wrench {
+        force: Vector3::new(0.0, 0.0, 0.0),
+        moment: Vector3::new(0.0, 0.0, 0.0),
+    };
+    /// `[Fx, Fy, Fz, Mx, My, Mz]` (N, N·m).
+    pub fn to_array(&self) -> [f64; 6] {
+        [
+            self.force.x,
+            self.force.y,
+            self.force.z,
+            self.moment.x,
+            self.moment.y,
+            self.moment.z,
+        ]
+    }
+}
+
+impl std::ops::Add for Wrench {
+    type Output = Wrench;
+    fn add(self, o: Wrench) -> Wrench {
+        Wrench {
+            force: self.force + o.force,
+            moment: self.moment + o.moment,
+        }
+    }
+}
+
+impl std::ops::AddAssign for Wrench {
+    fn add_assign(&mut self, o: Wrench) {
+        self.force += o.force;
+        self.moment += o.moment;
+    }
+}
+
+/// Rig frames: joints, stroke plane, sensor, gravity.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RigGeometry {
+    /// Joints and stroke plane in the kinematics crate's terms (rig frame = body frame).
+    pub body: BodyGeometry,
+    /// Stroke-plane → rig rotation `R_strkᵀ`.
+    pub stroke_to_rig: Matrix3<f64>,
+    /// Sensor axes in rig coordinates (columns).
+    pub sensor_axes: Matrix3<f64>,
+    /// Sensor origin in rig coordinates (m).
+    pub sensor_origin: Vector3<f64>,
+    /// Gravity vector in stroke-plane coordinates (m/s²).
+    pub gravity_stroke: Vector3<f64>,
+}
+
+impl RigGeometry {
+    /// From the rig configuration.
+    pub fn new(cfg: &RigConfig) -> Self {
+        let g = &cfg.geometry;
+        let plane = StrokePlane::new(g.stroke_plane_angle);
+        let body = BodyGeometry {
+            stroke_plane: plane,
+            right_joint_body_m: Vector3::new(0.0, 0.5 * g.joint_separation_m, 0.0),
+        };
+        let [roll, pitch, yaw] = g.sensor_orientation;
+        let gd = Vector3::from(g.gravity_direction) * g.gravity_m_s2;
+        RigGeometry {
+            stroke_to_rig: plane.stroke_to_body(),
+            sensor_axes: rot_z(yaw) * rot_y(pitch) * rot_x(roll),
+            sensor_origin: Vector3::from(g.sensor_position_m),
+            gravity_stroke: plane.body_to_stroke() * gd,
+            body,
+        }
+    }
+
+    /// A wrench in stroke-plane coordinates about the rig origin → rig coordinates.
+    pub fn stroke_to_rig(&self, w: &Wrench) -> Wrench {
+        Wrench {
+            force: self.stroke_to_rig * w.force,
+            moment: self.stroke_to_rig * w.moment,
+        }
+    }
+
+    /// A wrench in rig coordinates about the rig origin → sensor axes about the sensor origin.
+    pub fn to_sensor(&self, w: &Wrench) -> Wrench {
+        let m_s = w.moment - self.sensor_origin.cross(&w.force);
+        Wrench {
+            force: self.sensor_axes.transpose() * w.force,
+            moment: self.sensor_axes.transpose() * m_s,
+        }
+    }
+}
+
+/// Mass properties of one wing plate (wing frame, about the joint).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WingMass {
+    /// Mass (kg).
+    pub mass_kg: f64,
+    /// Volume (m³).
+    pub volume_m3: f64,
+    /// Centroid in wing coordinates (m).
+    pub centroid_m: Vector3<f64>,
+    /// Inertia tensor about the joint, wing coordinates (kg·m²).
+    pub inertia_joint: Matrix3<f64>,
+}
+
+impl WingMass {
+    /// A flat plate of the planform's blade elements, thickness `t` (m), density `rho` (kg/m³),
+    /// pitch axis `f` chords behind the leading edge. Each element is a thin rectangle; its own
+    /// second moments (c²/12, Δr²/12, t²/12) are included.
+    pub fn plate(
+        elements: &[kinematics::planform::BladeElement],
+        t: f64,
+        rho: f64,
+        f: f64,
+    ) -> Self {
+        let mut m = 0.0;
+        let mut v = 0.0;
+        let mut c1 = Vector3::zeros();
+        let (mut ixx, mut iyy, mut izz, mut pxy) = (0.0, 0.0, 0.0, 0.0);
+        for e in elements {
+            let vol = e.chord_m * e.width_m * t;
+            let me = rho * vol;
+            let x = (f - 0.5) * e.chord_m;
+            let r = e.radius_m;
+            v += vol;
+            m += me;
+            c1 += Vector3::new(x, r, 0.0) * me;
+            let (cc, ww, tt) = (
+                e.chord_m * e.chord_m / 12.0,
+                e.width_m * e.width_m / 12.0,
+                t * t / 12.0,
+            );
+            ixx += me * (r * r + ww + tt);
+            iyy += me * (x * x + cc + tt);
+            izz += me * (x * x + cc + r * r + ww);
+            pxy += me * x * r;
+        }
+        WingMass {
+            mass_kg: m,
+            volume_m3: v,
+            centroid_m: if m > 0.0 { c1 / m } else { Vector3::zeros() },
+            inertia_joint: Matrix3::new(ixx, -pxy, 0.0, -pxy, iyy, 0.0, 0.0, 0.0, izz),
+        }
+    }
+}
+
+/// The per-wing contributions at one instant (stroke-plane coordinates, about the rig origin).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct LoadParts {
+    /// Quasi-steady (translational + rotational), after the Wagner lag and centre-of-pressure
+    /// terms when they are on (N, N·m).
+    pub hydrodynamic: Wrench,
+    /// Added mass (N, N·m).
+    pub added_mass: Wrench,
+    /// Wing inertia (N, N·m).
+    pub inertia: Wrench,
+    /// Gravity and buoyancy (N, N·m).
+    pub gravity_buoyancy: Wrench,
+}
+
+impl LoadParts {
+    /// Sum of all parts.
+    pub fn total(&self) -> Wrench {
+        self.hydrodynamic + self.added_mass + self.inertia + self.gravity_buoyancy
+    }
+}
+
+/// Precomputed truth model.
+#[derive(Debug, Clone)]
+pub struct LoadModel {
+    truth: crate::config::TruthConfig,
+    geometry: RigGeometry,
+    qs: Option<QsModel>,
+    table: CoefficientTable,
+    mass: WingMass,
+    rho_fluid: f64,
+    /// Per element: radius, ½ρcΔr, −c(f − 0.05), −0.82c/π (centre-of-pressure arms).
+    cop: Vec<[f64; 4]>,
+    /// Added-mass sums in the wing frame: Σk r, Σk x, Σk r², Σk r x, Σk x², couple.
+    am: [f64; 6],
+    /// Wagner: r₂ (m) and mean chord c̄ (m).
+    r2_m: f64,
+    mean_chord_m: f64,
+    /// Wagner state per wing: lagged translational force and joint moment, wing frame.
+    lag: PerWing<[f64; 6]>,
+    lag_started: bool,
+}
+
+/// Fast `atan(q)` for `q ∈ [0, 1]` (absolute error < 2·10⁻⁶ rad).
+fn atan01(q: f64) -> f64 {
+    let q2 = q * q;
+    q * (0.999_977_26
+        + q2 * (-0.332_623_47
+            + q2 * (0.193_543_46 + q2 * (-0.116_432_87 + q2 * (0.052_653_32 - 0.011_721_20 * q2)))))
+}
+
+impl LoadModel {
+    /// Build from the rig configuration.
+    pub fn new(cfg: &RigConfig) -> Result<Self, ConfigError> {
+        let geometry = RigGeometry::new(cfg);
+        let rho = cfg.fluid.density_kg_m3;
+        let elements = cfg
+            .wing
+            .planform
+            .blade_elements(cfg.wing.n_elements)
+            .map_err(|e| ConfigError::Planform(e.to_string()))?;
+        let qs = if rho > 0.0 {
+            Some(
+                QsModel::new(Self::qs_config(cfg))
+                    .map_err(|e| ConfigError::Planform(e.to_string()))?,
+            )
+        } else {
+            None
+        };
+        let f = cfg.wing.pitch_axis_from_leading_edge;
+        let mass = WingMass::plate(&elements, cfg.wing.thickness_m, cfg.wing.density_kg_m3, f);
+        let cop = elements
+            .iter()
+            .map(|e| {
+                [
+                    e.radius_m,
+                    0.5 * rho * e.chord_m * e.width_m,
+                    -e.chord_m * (f - 0.05),
+                    -e.chord_m * 0.82 / std::f64::consts::PI,
+                ]
+            })
+            .collect();
+        let mut am = [0.0; 6];
+        for e in &elements {
+            let k = -0.25 * std::f64::consts::PI * rho * e.chord_m * e.chord_m * e.width_m;
+            let x = (f - 0.5) * e.chord_m;
+            let r = e.radius_m;
+            am[0] += k * r;
+            am[1] += k * x;
+            am[2] += k * r * r;
+            am[3] += k * r * x;
+            am[4] += k * x * x;
+            am[5] += -std::f64::consts::PI / 128.0 * rho * e.chord_m.powi(4) * e.width_m;
+        }
+        let pf = &cfg.wing.planform;
+        Ok(LoadModel {
+            truth: cfg.truth.clone(),
+            geometry,
+            qs,
+            table: CoefficientTable::new(
+                &ForceCoefficients::default(),
+                CoefficientTable::DEFAULT_INTERVALS,
+            ),
+            mass,
+            rho_fluid: rho,
+            cop,
+            am,
+            r2_m: pf.root_offset_m + pf.r_hat(2) * pf.length_m,
+            mean_chord_m: pf.area_m2 / pf.length_m,
+            lag: PerWing::default(),
+            lag_started: false,
+        })
+    }
+
+    /// The kinematics crate's QS configuration that the rig uses (fluid, planform, elements,
+    /// joints, stroke plane; moments about the rig origin). Requires a fluid density > 0.
+    pub fn qs_config(cfg: &RigConfig) -> QsConfig {
+        let g = RigGeometry::new(cfg);
+        QsConfig {
+            fluid_density_kg_m3: cfg.fluid.density_kg_m3,
+            planform: cfg.wing.planform.clone(),
+            n_elements: cfg.wing.n_elements,
+            c_rot: SEED_C_ROT,
+            rotational_rate: RotationalRate::EtaDot,
+            coefficients: ForceCoefficients::default(),
+            geometry: g.body,
+            reference_point_body_m: Some(Vector3::zeros()),
+        }
+    }
+
+    /// The geometry.
+    pub fn geometry(&self) -> &RigGeometry {
+        &self.geometry
+    }
+    /// Mass properties of one wing.
+    pub fn wing_mass(&self) -> &WingMass {
+        &self.mass
+    }
+
+    /// Reset the Wagner state (as after a long rest).
+    pub fn reset(&mut self) {
+        self.lag = PerWing::default();
+        self.lag_started = false;
+    }
+
+    /// Moment of inertia of `pose`'s wing about its stroke axis (kg·m²).
+    pub fn stroke_axis_inertia(&self, pose: &WingPose) -> f64 {
+        let a = pose.rotation.transpose() * Vector3::z();
+        (a.transpose() * self.mass.inertia_joint * a)[0]
+    }
+
+    /// Added-mass moment of inertia of `pose`'s wing about its stroke axis (kg·m²; 0 with the
+    /// added-mass term off): the part of the added-mass moment proportional to φ̈, which the
+    /// stepper model carries as inertia (implicitly) rather than as a delayed load.
+    pub fn stroke_axis_added_inertia(&self, pose: &WingPose) -> f64 {
+        if !self.truth.added_mass || self.rho_fluid <= 0.0 {
+            return 0.0;
+        }
+        let a = pose.rotation.transpose() * Vector3::z();
+        let am = &self.am;
+        let mx = a.x * am[2] - a.y * am[3];
+        let my = -(a.x * am[3] - a.y * am[4]) + am[5] * a.y;
+        -(mx * a.x + my * a.y)
+    }
+
+    /// Loads of `wing` in pose `pose` (joint angles `state`), advancing the Wagner state by
+    /// `dt_s` (s). Stroke-plane coordinates, moments about the rig origin.
+    pub fn wing_parts(
+        &mut self,
+        wing: Wing,
+        state: &WingState,
+        pose: &WingPose,
+        dt_s: f64,
+    ) -> LoadParts {
+        let t = &self.truth;
+        let joint = self.geometry.body.stroke_plane.body_to_stroke()
+            * self.geometry.body.joint_body_m(wing);
+        let r = pose.rotation;
+        let mut parts = LoadParts::default();
+        let wagner = t.wagner_lag;
+        let cop_on = t.moving_center_of_pressure;
+        if let (true, Some(qs)) = (t.quasi_steady, &self.qs) {
+            let l = qs.wing_loads_with_pose(wing, state, pose, &BodyMotion::STATIONARY);
+            if !wagner && !cop_on {
+                let tot = l.total();
+                parts.hydrodynamic = Wrench {
+                    force: tot.force_n,
+                    moment: tot.moment_nm,
+                };
+            } else {
+                // Translational part in the wing frame about the joint.
+                let ft = l.translational.force_n;
+                let mt = l.translational.moment_nm - joint.cross(&ft);
+                let mut fw = r.transpose() * ft;
+                let mut mw = r.transpose() * mt;
+                if cop_on {
+                    mw.y += self.cop_moment(pose);
+                }
+                if wagner {
+                    let lag = self.lag.get_mut(wing);
+                    if !self.lag_started {
+                        *lag = [0.0; 6];
+                    }
+                    let v = pose.angular_velocity.cross(&(pose.span_axis() * self.r2_m));
+                    let ds = 2.0 * v.norm() / self.mean_chord_m * dt_s;
+                    let k = 1.0 - (-ds / t.wagner_semichords).exp();
+                    let target = [fw.x, fw.y, fw.z, mw.x, mw.y, mw.z];
+                    for i in 0..6 {
+                        lag[i] += k * (target[i] - lag[i]);
+                    }
+                    fw = Vector3::new(lag[0], lag[1], lag[2]);
+                    mw = Vector3::new(lag[3], lag[4], lag[5]);
+                }
+                let f = r * fw;
+                let m = r * mw + joint.cross(&f);
+                let rot = l.rotational;
+                parts.hydrodynamic = Wrench {
+                    force: f + rot.force_n,
+                    moment: m + rot.moment_nm,
+                };
+            }
+        }
+        let aw = pose.angular_acceleration_wing();
+        if t.added_mass && self.rho_fluid > 0.0 {
+            let a = &self.am;
+            let fz = aw.x * a[0] - aw.y * a[1];
+            let mx = aw.x * a[2] - aw.y * a[3];
+            let my = -(aw.x * a[3] - aw.y * a[4]) + a[5] * aw.y;
+            let f = r * Vector3::new(0.0, 0.0, fz);
+            let m = r * Vector3::new(mx, my, 0.0) + joint.cross(&f);
+            parts.added_mass = Wrench {
+                force: f,
+                moment: m,
+            };
+        }
+        let c_w = self.mass.centroid_m;
+        if t.wing_inertia && self.mass.mass_kg > 0.0 {
+            let ww = pose.angular_velocity_wing();
+            let a_c = aw.cross(&c_w) + ww.cross(&ww.cross(&c_w));
+            let j = &self.mass.inertia_joint;
+            let dh = j * aw + ww.cross(&(j * ww));
+            let f = r * (-a_c * self.mass.mass_kg);
+            let m = r * (-dh) + joint.cross(&f);
+            parts.inertia = Wrench {
+                force: f,
+                moment: m,
+            };
+        }
+        if t.gravity_buoyancy {
+            let net = self.mass.mass_kg - self.rho_fluid * self.mass.volume_m3;
+            let f = self.geometry.gravity_stroke * net;
+            let m = (joint + r * c_w).cross(&f);
+            parts.gravity_buoyancy = Wrench {
+                force: f,
+                moment: m,
+            };
+        }
+        parts
+    }
+
+    /// Mark the end of a load evaluation of both wings (the Wagner state is now live).
+    pub fn finish_step(&mut self) {
+        self.lag_started = true;
+    }
+
+    /// Extra pitching moment (wing `y`) of the moving centre of pressure (N·m).
+    fn cop_moment(&self, pose: &WingPose) -> f64 {
+        let xw = pose.chord_axis();
+        let zw = pose.normal_axis();
+        let b = pose.angular_velocity.cross(&pose.span_axis());
+        let (bx, bz) = (b.dot(&xw), b.dot(&zw));
+        let mut m = 0.0;
+        for e in &self.cop {
+            let (ux, uz) = (e[0] * bx, e[0] * bz);
+            let ax = ux.abs();
+            let az = uz.abs();
+            let big = ax.max(az);
+            if big == 0.0 {
+                continue;
+            }
+            let (cl, cd) = self.table.from_velocity(ux, uz);
+            let u = (ux * ux + uz * uz).sqrt();
+            // Normal component of the element's translational force (the QS formula).
+            let fz = e[1] * u * (ax.copysign(-uz) * cl - cd * uz);
+            let q = ax.min(az) / big;
+            let at = atan01(q);
+            let alpha = if az > ax {
+                std::f64::consts::FRAC_PI_2 - at
+            } else {
+                at
+            };
+            // x_cp − axis = c(f − x̂_cp) with x̂_cp = 0.82 α̂/π + 0.05; moment −x·F_z.
+            m += (e[2] + e[3] * alpha) * -fz;
+        }
+        m
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn atan_approximation() {
+        for i in 0..=1000 {
+            let q = i as f64 / 1000.0;
+            assert!((atan01(q) - q.atan()).abs() < 2e-6);
+        }
+    }
+
+    #[test]
+    fn plate_mass_and_inertia() {
+        let cfg = RigConfig::default();
+        let el = cfg.wing.planform.blade_elements(200).unwrap();
+        let m = WingMass::plate(&el, 0.003, 1180.0, 0.25);
+        let area = cfg.wing.planform.area_m2;
+        assert_relative_eq!(m.mass_kg, 1180.0 * 0.003 * area, max_relative = 1e-9);
+        // I_zz = I_xx + I_yy for a thin plate, up to the thickness terms.
+        let j = m.inertia_joint;
+        let tt = m.mass_kg * 0.003f64.powi(2) / 12.0;
+        assert_relative_eq!(
+            j[(2, 2)],
+            j[(0, 0)] + j[(1, 1)] - 2.0 * tt,
+            max_relative = 1e-12
+        );
+        // Stroke-axis inertia ≈ m r̂₂² R² (second moment of area about the joint).
+        let r2 = cfg.wing.planform.r_hat(2) * cfg.wing.planform.length_m;
+        assert_relative_eq!(j[(0, 0)], m.mass_kg * r2 * r2, max_relative = 0.01);
+    }
+
+    #[test]
+    fn sensor_transform_moves_moment() {
+        let mut cfg = RigConfig::default();
+        cfg.geometry.sensor_orientation = [0.0, 0.0, std::f64::consts::FRAC_PI_2];
+        cfg.geometry.sensor_position_m = [0.0, 0.0, -1.0];
+        let g = RigGeometry::new(&cfg);
+        let w = g.to_sensor(&Wrench {
+            force: Vector3::new(1.0, 0.0, 0.0),
+            moment: Vector3::zeros(),
+        });
+        // Force along rig x is along −y of a sensor yawed by 90°.
+        assert_relative_eq!(w.force, Vector3::new(0.0, -1.0, 0.0), epsilon = 1e-15);
+        // A force 1 m below the sensor: M = (0,0,1)×(1,0,0) = (0,1,0) rig → sensor (1,0,0).
+        assert_relative_eq!(w.moment, Vector3::new(1.0, 0.0, 0.0), epsilon = 1e-15);
+    }
+}
