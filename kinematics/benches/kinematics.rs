@@ -1,11 +1,81 @@
-//! Criterion benchmarks of the kinematics crate (filled in by the QS-load and maneuver work).
-use criterion::{Criterion, criterion_group, criterion_main};
+//! Criterion benchmarks of the kinematics crate. Figures go to docs/benchmarks.md.
+//!
+//! Run: `cargo bench -p kinematics --bench kinematics`.
+use std::hint::black_box;
 
-fn placeholder(c: &mut Criterion) {
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use kinematics::frames::wing_pose;
+use kinematics::quasi_steady::{BodyMotion, QsConfig, QsModel};
+use kinematics::wingbeat::{Wing, WingState, Wingbeat};
+
+fn legendre(c: &mut Criterion) {
     c.bench_function("legendre_p14_d4", |b| {
-        b.iter(|| kinematics::legendre::basis_with_derivatives(14, 4, std::hint::black_box(0.3)))
+        b.iter(|| kinematics::legendre::basis_with_derivatives(14, 4, black_box(0.3)))
     });
 }
 
-criterion_group!(benches, placeholder);
+/// A smooth wingbeat with fly-like amplitudes at 189 Hz.
+fn test_wingbeat() -> Wingbeat {
+    let mut wb = Wingbeat::sinusoidal(1.1, 0.54);
+    wb.frequency_hz = 189.0;
+    for w in [&mut wb.wings.left, &mut wb.wings.right] {
+        w.deviation.down = vec![-0.05, 0.03, -0.08];
+        w.deviation.up = vec![-0.15, -0.05, 0.12];
+        w.rotation.down = vec![2.2, -0.2, -0.4];
+        w.rotation.up = vec![0.8, -0.2, 0.3];
+    }
+    wb
+}
+
+fn quasi_steady(c: &mut Criterion) {
+    let model = QsModel::new(QsConfig::fly()).expect("fly defaults are valid");
+    let wb = test_wingbeat();
+    let n_samples = 1000;
+    let states: Vec<(WingState, WingState)> = wb
+        .sample(n_samples)
+        .into_iter()
+        .map(|(_, l, r)| (l, r))
+        .collect();
+    let n_el = model.elements().len() as u64;
+    let body = BodyMotion::STATIONARY;
+
+    let mut g = c.benchmark_group("quasi_steady");
+    g.throughput(Throughput::Elements(n_el));
+    let s = states[137].1;
+    g.bench_function("wing_loads_50_elements", |b| {
+        b.iter(|| model.wing_loads(Wing::Right, black_box(&s), black_box(&body)))
+    });
+    g.bench_function("for_each_element_exact_50_elements", |b| {
+        b.iter(|| {
+            model.for_each_element(Wing::Right, black_box(&s), black_box(&body), |e| {
+                black_box(e);
+            })
+        })
+    });
+
+    // One wingbeat: 2 wings × 1000 samples × 50 elements = 100 000 element evaluations,
+    // angles precomputed (the per-time-step cost of a simulated rig).
+    g.throughput(Throughput::Elements(2 * n_samples as u64 * n_el));
+    g.bench_function("wingbeat_2x1000x50_states_given", |b| {
+        b.iter(|| {
+            let mut fz = 0.0;
+            for (l, r) in &states {
+                fz += model.wing_loads(Wing::Left, l, &body).total().force_n.z;
+                fz += model.wing_loads(Wing::Right, r, &body).total().force_n.z;
+            }
+            black_box(fz)
+        })
+    });
+    // Same including the Legendre evaluation of the angles.
+    g.bench_function("wingbeat_average_2x1000x50", |b| {
+        b.iter(|| model.wingbeat_average(black_box(&wb), n_samples, &body))
+    });
+    g.finish();
+
+    c.bench_function("wing_pose", |b| {
+        b.iter(|| wing_pose(Wing::Left, black_box(&s)))
+    });
+}
+
+criterion_group!(benches, legendre, quasi_steady);
 criterion_main!(benches);

@@ -10,6 +10,7 @@
 //! * [`planform`] — wing planform (chord distribution) and blade elements.
 //! * [`quasi_steady`] — quasi-steady translational and rotational loads.
 //! * [`nondim`] — the non-dimensional force and moment F*, M* of the maneuvering model.
+//! * [`validation`] — QS checks of a wingbeat: weight support, angle of attack, ΔF*/ΔM*.
 //!
 //! Everything is SI and radians. No I/O, no async, no logging.
 //!
@@ -29,4 +30,5 @@ pub mod nondim;
 pub mod planform;
 pub mod quasi_steady;
 pub mod seed;
+pub mod validation;
 pub mod wingbeat;

@@ -208,21 +208,19 @@ impl CoefficientTable {
         let x = q * self.nf;
         let i = (x as usize).min(self.n - 1);
         let t = x - i as f64;
-        let e = &self.data[i + if high { self.n } else { 0 }];
+        let e = &self.data[i + usize::from(high) * self.n];
         let cl = e[0] + t * (e[1] + t * (e[2] + t * e[3]));
         let cd = e[4] + t * (e[5] + t * (e[6] + t * e[7]));
         (cl, cd)
     }
 
-    /// `(C_L, C_D)` from the chord-plane velocity components.
+    /// `(C_L, C_D)` from the chord-plane velocity components (branch-free half selection).
     #[inline(always)]
     pub fn from_velocity(&self, ux: f64, uz: f64) -> (f64, f64) {
         let ax = ux.abs();
         let az = uz.abs();
-        let high = az > ax;
-        let (small, big) = if high { (ax, az) } else { (az, ax) };
-        let q = small / big.max(f64::MIN_POSITIVE);
-        self.lookup(q, high)
+        let q = ax.min(az) / ax.max(az).max(f64::MIN_POSITIVE);
+        self.lookup(q, az > ax)
     }
 }
 
