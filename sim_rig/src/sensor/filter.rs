@@ -1,5 +1,9 @@
-//! Continuous-time linear filters integrated with the trapezoidal rule (A-stable for any step).
+//! Continuous-time linear filters, discretised exactly for an input that varies linearly
+//! across each step (first-order hold), so they are accurate for any step length: a rig loop
+//! at 1 ms sees the same 200 Hz mount resonance as a 10 µs loop, only sampled more coarsely.
+//! The discretisation is cached per step length.
 
+use nalgebra::Matrix4;
 use serde::{Deserialize, Serialize};
 
 /// A unit-DC-gain second-order system `x'' + 2ζω x' + ω² x = ω² u`.
@@ -10,6 +14,9 @@ pub(crate) struct SecondOrder {
     x: f64,
     v: f64,
     u_prev: f64,
+    /// (dt bits, rows x and v of exp(M dt) for the augmented state [x, v, u, u']).
+    #[serde(skip)]
+    cache: Option<(u64, [[f64; 4]; 2])>,
 }
 
 impl SecondOrder {
@@ -21,25 +28,44 @@ impl SecondOrder {
             x: u,
             v: 0.0,
             u_prev: u,
+            cache: None,
         }
     }
 
-    /// Advance by `dt` (s) to input `u`; returns the output.
-    pub(crate) fn step(&mut self, u: f64, dt: f64) -> f64 {
+    fn transition(&mut self, dt: f64) -> [[f64; 4]; 2] {
+        if let Some((bits, e)) = self.cache
+            && bits == dt.to_bits()
+        {
+            return e;
+        }
         let w2 = self.omega * self.omega;
         let c = 2.0 * self.zeta * self.omega;
-        let h = 0.5 * dt;
-        // (I − hA) y₁ = (I + hA) y₀ + h B (u₀ + u₁), A = [[0, 1], [−ω², −c]], B = [0, ω²].
-        let r0 = self.x + h * self.v;
-        let r1 = self.v + h * (-w2 * self.x - c * self.v) + h * w2 * (self.u_prev + u);
-        // M = [[1, −h], [hω², 1 + hc]]
-        let det = 1.0 + h * c + h * h * w2;
-        let x = ((1.0 + h * c) * r0 + h * r1) / det;
-        let v = (r1 - h * w2 * r0) / det;
-        self.x = x;
-        self.v = v;
+        #[rustfmt::skip]
+        let m = Matrix4::new(
+            0.0, 1.0, 0.0, 0.0,
+            -w2, -c,  w2,  0.0,
+            0.0, 0.0, 0.0, 1.0,
+            0.0, 0.0, 0.0, 0.0,
+        ) * dt;
+        let e = m.exp();
+        let rows = [
+            [e[(0, 0)], e[(0, 1)], e[(0, 2)], e[(0, 3)]],
+            [e[(1, 0)], e[(1, 1)], e[(1, 2)], e[(1, 3)]],
+        ];
+        self.cache = Some((dt.to_bits(), rows));
+        rows
+    }
+
+    /// Advance by `dt` (s) to input `u` (linear in between); returns the output.
+    pub(crate) fn step(&mut self, u: f64, dt: f64) -> f64 {
+        let e = self.transition(dt);
+        let slope = (u - self.u_prev) / dt;
+        let y = [self.x, self.v, self.u_prev, slope];
+        let dot = |r: &[f64; 4]| r[0] * y[0] + r[1] * y[1] + r[2] * y[2] + r[3] * y[3];
+        self.x = dot(&e[0]);
+        self.v = dot(&e[1]);
         self.u_prev = u;
-        x
+        self.x
     }
 }
 
@@ -61,10 +87,14 @@ impl FirstOrder {
         }
     }
 
-    /// Advance by `dt` (s) to input `u`; returns the output.
+    /// Advance by `dt` (s) to input `u` (linear in between); returns the output.
     pub(crate) fn step(&mut self, u: f64, dt: f64) -> f64 {
-        let a = 0.5 * self.omega * dt;
-        self.x = ((1.0 - a) * self.x + a * (self.u_prev + u)) / (1.0 + a);
+        let wh = self.omega * dt;
+        let one_minus_e = -(-wh).exp_m1();
+        let slope = (u - self.u_prev) / dt;
+        self.x = (1.0 - one_minus_e) * self.x
+            + one_minus_e * self.u_prev
+            + slope * (dt - one_minus_e / self.omega);
         self.u_prev = u;
         self.x
     }
@@ -108,5 +138,37 @@ mod tests {
         let mut f = FirstOrder::at_rest(50.0, 0.0);
         let g = gain(|_, u| f.step(u, dt), 50.0, dt);
         assert!((g - std::f64::consts::FRAC_1_SQRT_2).abs() < 0.01, "{g}");
+    }
+
+    /// Exact for a step input at any step length: compare with the analytic step response.
+    #[test]
+    fn second_order_exact_at_coarse_steps() {
+        let (fnat, zeta) = (200.0, 0.05);
+        let w = 2.0 * std::f64::consts::PI * fnat;
+        let wd = w * (1.0f64 - zeta * zeta).sqrt();
+        for dt in [1e-3, 3e-4, 1e-5] {
+            // Input 1 from t = 0⁺ on, output at rest at 0.
+            let mut f = SecondOrder::at_rest(fnat, zeta, 0.0);
+            f.u_prev = 1.0;
+            for k in 1..=20 {
+                let t = k as f64 * dt;
+                let x = f.step(1.0, dt);
+                let exact =
+                    1.0 - (-zeta * w * t).exp() * ((wd * t).cos() + zeta * w / wd * (wd * t).sin());
+                assert!((x - exact).abs() < 1e-9, "dt {dt} t {t}: {x} vs {exact}");
+            }
+        }
+    }
+
+    #[test]
+    fn first_order_exact_at_coarse_steps() {
+        let mut f = FirstOrder::at_rest(50.0, 0.0);
+        f.u_prev = 1.0;
+        let w = 2.0 * std::f64::consts::PI * 50.0;
+        for k in 1..=10 {
+            let t = k as f64 * 2e-3;
+            let x = f.step(1.0, 2e-3);
+            assert!((x - (1.0 - (-w * t).exp())).abs() < 1e-12);
+        }
     }
 }

@@ -322,9 +322,9 @@ impl ForceTorqueSensor {
     /// the true wrench at `t_s` in the sensor frame (N, N·m). Returns the oldest sample that
     /// has become due, if any.
     ///
-    /// Use `dt_s ≤ 1/sample_rate_hz` (and a few times smaller than 1/(2π·resonance) for an
-    /// accurate resonance); with longer steps several samples can become due at once: the rest
-    /// wait in a queue, see [`ForceTorqueSensor::pop_ready`]. Invalid input (non-finite, or
+    /// The filters are discretised exactly for an input linear across the step, so any `dt_s`
+    /// is accurate for inputs that are smooth on that scale. With `dt_s > 1/sample_rate_hz`
+    /// several samples can become due at once: the rest wait in a queue, see [`ForceTorqueSensor::pop_ready`]. Invalid input (non-finite, or
     /// `dt_s ≤ 0`) leaves the sensor unchanged and counts in
     /// [`ForceTorqueSensor::rejected_steps`]; [`ForceTorqueSensor::try_step`] reports it.
     pub fn step(&mut self, true_wrench: [f64; 6], t_s: f64, dt_s: f64) -> Option<SensorSample> {
