@@ -241,4 +241,39 @@ mod tests {
         }
         assert!(a[1].abs() > 0.0 && a[3].abs() > 0.0);
     }
+
+    /// The Appendix E maneuvers (with the model's Appendix D substitutions) at half their
+    /// F*max reproduce their own target on their axis, with the right sign and roughly the
+    /// right size. This also fixes the seed's units: with M in N·m instead of N·mm the moment
+    /// ratios would be 10³ off.
+    #[test]
+    fn appendix_e_maneuvers_reproduce_their_target() {
+        use crate::maneuver::{
+            Axis, GenerateOptions, Maneuver, ManeuverModel, ManeuverRequest, Strength,
+        };
+        let model = QsModel::new(QsConfig::fly_horizontal_stroke_plane()).unwrap();
+        let g = global();
+        let mm = ManeuverModel::seed_default();
+        let scales = NondimScales::fly(g.frequency_hz);
+        let opts = GenerateOptions {
+            limits: None,
+            ..GenerateOptions::default()
+        };
+        for m in Maneuver::ALL {
+            let req = ManeuverRequest::single(m, Strength::FractionOfMax(0.5));
+            let gm = mm.generate(&req, &opts).unwrap();
+            let d = delta_star(&model, &gm.wingbeat, &g, 400, &scales);
+            let ax = match m.axis() {
+                Axis::ForceX => 0,
+                Axis::ForceY => 1,
+                Axis::ForceZ => 2,
+                Axis::MomentX => 3,
+                Axis::MomentY => 4,
+                Axis::MomentZ => 5,
+            };
+            let ratio = d[ax] / gm.requested[0].1;
+            println!("{}: ΔF*/target = {ratio:.2}", m.name());
+            assert!(ratio > 0.25 && ratio < 1.5, "{}: ratio {ratio}", m.name());
+        }
+    }
 }
