@@ -828,6 +828,7 @@ fn fit_checked(
         }
         let x_of = |p: usize| {
             let (a, b) = (boundaries_s[p], boundaries_s[p + 1]);
+            // a ≤ t ≤ b holds; the clamp only removes rounding beyond ±1 (at most an ulp).
             (2.0 * (t - a) / (b - a) - 1.0).clamp(-1.0, 1.0)
         };
         if p > 0 && t == boundaries_s[p] {
@@ -1199,17 +1200,15 @@ impl ClosureOperator {
         input[..nd].copy_from_slice(&c.down);
         input[nd..nd + nu].copy_from_slice(&c.up);
         let n = nd + nu;
-        for i in 0..n {
-            let mut acc = 0.0;
-            for (j, x) in input[..n].iter().enumerate() {
-                acc += self.proj[(i, j)] * x;
-            }
-            if i < nd {
-                c.down[i] = acc;
-            } else {
-                c.up[i - nd] = acc;
+        // Column-major matrix: accumulate column by column (contiguous reads).
+        let mut acc = [0.0; CAP];
+        for (j, x) in input[..n].iter().enumerate() {
+            for (a, p) in acc[..n].iter_mut().zip(self.proj.column(j).iter()) {
+                *a += p * x;
             }
         }
+        c.down.copy_from_slice(&acc[..nd]);
+        c.up.copy_from_slice(&acc[nd..n]);
         Ok(())
     }
 
@@ -1846,6 +1845,20 @@ mod tests {
         // x² is exactly representable: zero residual, zero jumps.
         assert!(fit.max_residual_rad < 1e-12);
         assert!(fit.max_boundary_jump[0] < 1e-12);
+    }
+
+    #[test]
+    fn sequence_eval_picks_the_piece() {
+        let t: Vec<f64> = (0..=40).map(|i| i as f64 / 20.0).collect();
+        let y: Vec<f64> = t.iter().map(|t| t * t * t - t).collect();
+        let fit = fit_sequence(&t, &y, &[0.0, 0.8, 2.0], 5, &FitOptions::default()).unwrap();
+        for &x in &[-0.5, 0.0, 0.3, 0.8, 1.1, 2.0, 2.5] {
+            let v = fit.eval(x).unwrap();
+            assert!((v[0] - (x * x * x - x)).abs() < 1e-10, "t={x}: {}", v[0]);
+            assert!((v[1] - (3.0 * x * x - 1.0)).abs() < 1e-8, "t={x}: {}", v[1]);
+        }
+        assert_eq!(fit.pieces[0].stroke, Stroke::Down);
+        assert_eq!(fit.pieces[1].stroke, Stroke::Up);
     }
 
     #[test]
