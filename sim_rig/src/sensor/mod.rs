@@ -242,7 +242,7 @@ impl TareAccumulator {
 #[derive(Debug, Clone)]
 enum AntiAlias {
     First([FirstOrder; 6]),
-    Second([SecondOrder; 6]),
+    Second(Box<[SecondOrder; 6]>),
 }
 
 #[derive(Debug, Clone)]
@@ -483,9 +483,9 @@ impl ForceTorqueSensor {
             let a = self.gauges_of(&loaded);
             let anti_alias = self.config.anti_alias.map(|lp| match lp.order {
                 1 => AntiAlias::First(a.map(|x| FirstOrder::at_rest(lp.cutoff_hz, x))),
-                _ => AntiAlias::Second(a.map(|x| {
+                _ => AntiAlias::Second(Box::new(a.map(|x| {
                     SecondOrder::at_rest(lp.cutoff_hz, std::f64::consts::FRAC_1_SQRT_2, x)
-                })),
+                }))),
             });
             let fs = self.config.sample_rate_hz;
             let t0 = t - dt;
