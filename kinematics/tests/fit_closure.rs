@@ -589,3 +589,42 @@ fn long_sequence_fits_without_loss_of_accuracy() {
         assert!(j / s < 1e-9, "k={k}: relative jump {:e}", j / s);
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(16))]
+
+    #[test]
+    fn restricted_fit_is_c4_for_random_stroke_timing(
+        periods in proptest::collection::vec(4.5e-3f64..6.5e-3, 2..5),
+        downs in proptest::collection::vec(0.4f64..0.7, 5),
+        order in 8usize..15,
+        mirror in proptest::bool::ANY,
+    ) {
+        let mut boundaries = vec![0.0];
+        for (p, d) in periods.iter().zip(&downs) {
+            let t0 = *boundaries.last().unwrap();
+            boundaries.push(t0 + d * p);
+            boundaries.push(t0 + p);
+        }
+        let end = *boundaries.last().unwrap();
+        let times = jittered_times(end, 60 * periods.len());
+        let y: Vec<f64> = times.iter().map(|&t| synthetic(t)).collect();
+        let opts = FitOptions {
+            ends: if mirror { EndCondition::Mirror } else { EndCondition::Free },
+            ..FitOptions::default()
+        };
+        let fit = fit_sequence(&times, &y, &boundaries, order, &opts).unwrap();
+        let mut scale = [0.0f64; 5];
+        for p in &fit.pieces {
+            for i in 0..=20 {
+                for (s, v) in scale.iter_mut().zip(p.eval_x(-1.0 + i as f64 / 10.0)) {
+                    *s = s.max(v.abs());
+                }
+            }
+        }
+        for (k, (j, s)) in fit.max_boundary_jump.iter().zip(scale).enumerate() {
+            prop_assert!(j / s < 1e-9, "k={} relative jump {:e}", k, j / s);
+        }
+        prop_assert!(fit.rms_residual_rad < 0.05, "rms {}", fit.rms_residual_rad);
+    }
+}
