@@ -1,0 +1,167 @@
+//! Benchmark of the rig interface: the controller streams a 1 kHz setpoint maneuver to the
+//! rig node (both in this process, separate participants) and records everything.
+//!
+//! ```text
+//! cargo run --release -p robofly --example rig_stream_bench -- <ros2|iceoryx2> <realtime|lockstep> <seconds>
+//! ```
+//! Prints look-ahead underruns, setpoint-to-rig latency percentiles (chunk publication →
+//! arrival at the rig, UNIX wall clock, same host), rig loop jitter percentiles (lateness of
+//! each 1 ms step behind its schedule), and in lock-step mode simulated seconds per wall
+//! second. ROS 2 runs re-execute themselves in a private network namespace with only `lo`.
+
+use robofly::controller::{self, LinearMotorMap, SafetyLimits, SineTrajectory, StreamConfig};
+use robofly::record::BagWriter;
+use robofly::rig_node::{self, ClockMode, RigNodeConfig, TrackingBackend};
+use robofly::transport::Transport;
+use robofly::transport::iox::IoxTransport;
+use robofly::transport::ros2::{NetworkConfig, Ros2Transport};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+fn pct(v: &mut [i64], p: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_unstable();
+    let k = ((v.len() - 1) as f64 * p).round() as usize;
+    v[k] as f64 * 1e-3
+}
+
+fn run<T: Transport + 'static>(
+    make: impl Fn(&str) -> T + Send + Sync + 'static,
+    mode: ClockMode,
+    seconds: f64,
+) {
+    let make = Arc::new(make);
+    let stop = Arc::new(AtomicBool::new(false));
+    let stop_rig = stop.clone();
+    let mk = make.clone();
+    let rig = std::thread::spawn(move || {
+        let mut t = mk("bench_rig");
+        let cfg = RigNodeConfig {
+            mode,
+            keep_samples: true,
+            ..Default::default()
+        };
+        rig_node::run_rig(&mut t, &mut TrackingBackend::default(), &cfg, stop_rig).expect("rig")
+    });
+    let tmp = std::env::temp_dir().join(format!("robofly_bench_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    let mut bag = BagWriter::create(&tmp).expect("bag");
+    let cfg = StreamConfig {
+        duration_s: seconds,
+        ..Default::default()
+    };
+    let map = LinearMotorMap::default();
+    let plan = controller::plan(
+        &SineTrajectory::default(),
+        SafetyLimits::default(),
+        &map,
+        &cfg,
+    )
+    .expect("plan");
+    let mut t = make("bench_controller");
+    let wall = Instant::now();
+    let report = controller::stream(&mut t, &plan, &map, &cfg, &mut bag).expect("stream");
+    let wall_s = wall.elapsed().as_secs_f64() - cfg.drain_s;
+    let summary = bag.finish().expect("finish");
+    stop.store(true, Ordering::Relaxed);
+    let rig = rig.join().expect("rig thread");
+
+    let sent: std::collections::HashMap<i64, i64> = report.chunk_sent.iter().copied().collect();
+    let mut lat: Vec<i64> = rig
+        .chunk_arrivals
+        .iter()
+        .filter_map(|(stamp, arr)| sent.get(stamp).map(|s| arr - s))
+        .collect();
+    let mut jit = rig.tick_lateness_ns.clone();
+    let bag_bytes = std::fs::metadata(&summary.mcap_path)
+        .map(|m| m.len())
+        .unwrap_or(0);
+    println!("transport            {}", t.name());
+    println!("mode                 {mode:?}");
+    println!(
+        "maneuver             {seconds} s, {} setpoints at 1 kHz",
+        plan.len()
+    );
+    println!(
+        "setpoints sent       {} in {} chunks",
+        report.setpoints, report.chunks
+    );
+    println!("rig executed         {}", rig.executed_setpoints);
+    println!("look-ahead underruns {}", rig.underruns);
+    println!("refused chunks       {}", rig.refused_chunks);
+    println!(
+        "recorded             {} wrench, {} batched wrench, {} joint states, {:.1} MB",
+        report.wrench_samples,
+        report.batch_samples,
+        report.joint_states,
+        bag_bytes as f64 / 1e6
+    );
+    println!(
+        "setpoint→rig latency µs: p50 {:.1} p90 {:.1} p99 {:.1} p99.9 {:.1} max {:.1} (n = {})",
+        pct(&mut lat, 0.5),
+        pct(&mut lat, 0.9),
+        pct(&mut lat, 0.99),
+        pct(&mut lat, 0.999),
+        pct(&mut lat, 1.0),
+        lat.len()
+    );
+    if mode == ClockMode::RealTime {
+        println!(
+            "rig loop lateness µs: p50 {:.1} p90 {:.1} p99 {:.1} p99.9 {:.1} max {:.1} (n = {})",
+            pct(&mut jit, 0.5),
+            pct(&mut jit, 0.9),
+            pct(&mut jit, 0.99),
+            pct(&mut jit, 0.999),
+            pct(&mut jit, 1.0),
+            jit.len()
+        );
+    }
+    println!(
+        "wall                 {wall_s:.3} s → {:.2} simulated s per wall s",
+        (seconds + cfg.lookahead_s + cfg.tail_s) / wall_s
+    );
+    let _ = std::fs::remove_dir_all(&tmp);
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if args.len() != 4 {
+        eprintln!("usage: rig_stream_bench <ros2|iceoryx2> <realtime|lockstep> <seconds>");
+        std::process::exit(2);
+    }
+    let mode = match args[2].as_str() {
+        "realtime" => ClockMode::RealTime,
+        "lockstep" => ClockMode::LockStep,
+        m => {
+            eprintln!("unknown mode {m}");
+            std::process::exit(2);
+        }
+    };
+    let seconds: f64 = args[3].parse().expect("seconds");
+    match args[1].as_str() {
+        "ros2" => {
+            robofly::netns::reexec_isolated().expect("private network namespace");
+            let net = NetworkConfig {
+                domain_id: 0,
+                localhost_only: true,
+            };
+            run(
+                move |n| Ros2Transport::create(n, net).expect("ros2"),
+                mode,
+                seconds,
+            );
+        }
+        "iceoryx2" => run(
+            |n| IoxTransport::create(n).expect("iceoryx2"),
+            mode,
+            seconds,
+        ),
+        t => {
+            eprintln!("unknown transport {t}");
+            std::process::exit(2);
+        }
+    }
+}

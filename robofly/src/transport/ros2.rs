@@ -1,0 +1,457 @@
+//! ROS 2 transport over DDS (ros2-client / RustDDS), interoperable with any ROS 2 node.
+//!
+//! One [`Ros2Transport`] is one DDS participant with one ROS 2 node; its spinner (discovery,
+//! graph updates) runs on a thread of its own. Networking follows [`NetworkConfig`]: the
+//! domain id from `ROS_DOMAIN_ID`, and localhost-only operation when
+//! `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` or `ROS_LOCALHOST_ONLY=1` (or the
+//! config/CLI switch) — then only 127.0.0.1 is used for multicast and advertised locators.
+
+use super::{
+    Durability, Publisher, Qos, Reliability, RequestId, RequestIdInner, ServiceClient,
+    ServiceServer, Subscriber, Transport, TransportError, check_name,
+};
+use crate::wire::RosMessage;
+use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
+use ros2_client::{
+    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile, ServiceMapping,
+    ServiceTypeName, qos,
+};
+use std::net::{IpAddr, Ipv4Addr};
+use std::time::{Duration, Instant};
+
+/// Where DDS may talk.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NetworkConfig {
+    /// DDS domain id (`ROS_DOMAIN_ID`, default 0).
+    pub domain_id: u16,
+    /// Use only the loopback interface (127.0.0.1) for discovery and data.
+    pub localhost_only: bool,
+}
+
+/// Errors reading the ROS 2 networking environment.
+#[derive(Debug, thiserror::Error)]
+pub enum NetworkConfigError {
+    /// `ROS_DOMAIN_ID` is not an integer in 0..=232.
+    #[error("ROS_DOMAIN_ID={value:?} is not a domain id (an integer 0..=232)")]
+    DomainId {
+        /// The variable's value.
+        value: String,
+    },
+    /// `ROS_AUTOMATIC_DISCOVERY_RANGE` has a value ROS 2 does not define.
+    #[error(
+        "ROS_AUTOMATIC_DISCOVERY_RANGE={value:?} is not one of SUBNET, LOCALHOST, OFF, SYSTEM_DEFAULT"
+    )]
+    DiscoveryRange {
+        /// The variable's value.
+        value: String,
+    },
+}
+
+impl NetworkConfig {
+    /// Read `ROS_DOMAIN_ID`, `ROS_AUTOMATIC_DISCOVERY_RANGE` and `ROS_LOCALHOST_ONLY` from
+    /// the environment, as ROS 2 Jazzy does. `OFF` is treated as localhost-only (ROS 2 then
+    /// allows only same-process discovery, which is stricter; this is the nearest mode).
+    pub fn from_env() -> Result<Self, NetworkConfigError> {
+        Self::from_vars(|k| std::env::var(k).ok())
+    }
+
+    /// Like [`Self::from_env`] with a custom variable lookup (for tests).
+    pub fn from_vars(get: impl Fn(&str) -> Option<String>) -> Result<Self, NetworkConfigError> {
+        let domain_id = match get("ROS_DOMAIN_ID").filter(|v| !v.trim().is_empty()) {
+            None => 0,
+            Some(v) => match v.trim().parse::<u16>() {
+                Ok(d) if d <= 232 => d,
+                _ => return Err(NetworkConfigError::DomainId { value: v }),
+            },
+        };
+        let range = get("ROS_AUTOMATIC_DISCOVERY_RANGE").filter(|v| !v.trim().is_empty());
+        let localhost_only = match range.as_deref().map(str::trim) {
+            Some("LOCALHOST") | Some("OFF") => true,
+            Some("SUBNET") => false,
+            Some("SYSTEM_DEFAULT") | None => {
+                get("ROS_LOCALHOST_ONLY").is_some_and(|v| v.trim() == "1")
+            }
+            Some(_) => {
+                return Err(NetworkConfigError::DiscoveryRange {
+                    value: range.unwrap_or_default(),
+                });
+            }
+        };
+        Ok(NetworkConfig {
+            domain_id,
+            localhost_only,
+        })
+    }
+}
+
+/// The ROS 2 [`Transport`]: one DDS participant + one node.
+pub struct Ros2Transport {
+    node: Node,
+    spinner: Option<std::thread::JoinHandle<()>>,
+}
+
+fn create_err(what: &'static str, name: &str, detail: impl std::fmt::Debug) -> TransportError {
+    TransportError::Create {
+        transport: "ros2",
+        what,
+        name: name.into(),
+        detail: format!("{detail:?}"),
+    }
+}
+
+impl Ros2Transport {
+    /// Create a participant and a node `/robofly/<node_name>` with `net`.
+    pub fn create(node_name: &str, net: NetworkConfig) -> Result<Self, TransportError> {
+        if std::env::var_os("ROS_DISTRO").is_none() {
+            // ros2-client compares ROS_DISTRO with the distribution it was built for.
+            // SAFETY: set once before any DDS thread of this participant exists; the
+            // variable is only read by ros2-client.
+            unsafe { std::env::set_var("ROS_DISTRO", "jazzy") };
+        }
+        let mut builder = ros2_client::dds::rustdds::DomainParticipantBuilder::new(net.domain_id);
+        if net.localhost_only {
+            builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
+        }
+        let dp = builder
+            .build()
+            .map_err(|e| create_err("participant", node_name, e))?;
+        let ctx = Context::from_domain_participant(dp)
+            .map_err(|e| create_err("context", node_name, e))?;
+        let name =
+            NodeName::new("/robofly", node_name).map_err(|e| create_err("node", node_name, e))?;
+        let mut node = ctx
+            .new_node(name, NodeOptions::new().enable_rosout(false))
+            .map_err(|e| create_err("node", node_name, e))?;
+        let spinner = node
+            .spinner()
+            .map_err(|e| create_err("spinner", node_name, e))?;
+        let handle = std::thread::Builder::new()
+            .name(format!("ros2-spin-{node_name}"))
+            .spawn(move || {
+                // The spinner returns when the node is dropped.
+                let _ = futures::executor::block_on(spinner.spin());
+            })
+            .map_err(|e| create_err("spinner thread", node_name, e))?;
+        Ok(Ros2Transport {
+            node,
+            spinner: Some(handle),
+        })
+    }
+}
+
+impl Drop for Ros2Transport {
+    fn drop(&mut self) {
+        self.node.stop_spinner();
+        if let Some(h) = self.spinner.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+/// ROS 2 QoS profile of a [`Qos`].
+pub fn qos_profile(q: Qos) -> QosProfile {
+    let p = QosProfile::subscription_default().history(qos::History::KeepLast {
+        depth: q.depth.max(1) as usize,
+    });
+    let p = match q.reliability {
+        Reliability::Reliable => p.reliability_reliable(qos::WhenFull::DEFAULT),
+        Reliability::BestEffort => p.reliability_best_effort(),
+    };
+    match q.durability {
+        Durability::Volatile => p.durability(qos::Durability::Volatile),
+        Durability::TransientLocal => p.durability(qos::Durability::TransientLocal),
+    }
+}
+
+fn split_name(full: &str) -> Result<Name, TransportError> {
+    check_name(full)?;
+    let (ns, base) = full.rsplit_once('/').unwrap_or(("", full));
+    let ns = if ns.is_empty() { "/" } else { ns };
+    Name::new(ns, base).map_err(|e| TransportError::BadName {
+        name: full.into(),
+        reason: format!("{e:?}"),
+    })
+}
+
+fn srv_type_name(srv_type: &str) -> Result<ServiceTypeName, TransportError> {
+    let parts: Vec<&str> = srv_type.split('/').collect();
+    match parts.as_slice() {
+        [pkg, "srv", name] => Ok(ServiceTypeName::new(pkg, name)),
+        _ => Err(TransportError::BadName {
+            name: srv_type.into(),
+            reason: "service type must look like pkg/srv/Type".into(),
+        }),
+    }
+}
+
+struct RosPub<M: RosMessage> {
+    topic: String,
+    publisher: ros2_client::Publisher<M>,
+}
+impl<M: RosMessage> Publisher<M> for RosPub<M> {
+    fn publish(&mut self, msg: &M) -> Result<(), TransportError> {
+        self.publisher
+            .publish(msg.clone())
+            .map_err(|e| TransportError::Send {
+                transport: "ros2",
+                topic: self.topic.clone(),
+                detail: format!("{e:?}"),
+            })
+    }
+}
+
+struct RosSub<M: RosMessage> {
+    topic: String,
+    sub: ros2_client::Subscription<M>,
+    poll: Poll,
+    events: Events,
+}
+impl<M: RosMessage> RosSub<M> {
+    fn err(&self, e: impl std::fmt::Debug) -> TransportError {
+        TransportError::Receive {
+            transport: "ros2",
+            topic: self.topic.clone(),
+            detail: format!("{e:?}"),
+        }
+    }
+}
+impl<M: RosMessage> Subscriber<M> for RosSub<M> {
+    fn try_recv(&mut self) -> Result<Option<M>, TransportError> {
+        match self.sub.take() {
+            Ok(Some((m, _info))) => Ok(Some(m)),
+            Ok(None) => Ok(None),
+            Err(e) => Err(self.err(e)),
+        }
+    }
+    fn recv_timeout(&mut self, timeout: Duration) -> Result<Option<M>, TransportError> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            if let Some(m) = self.try_recv()? {
+                return Ok(Some(m));
+            }
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return Ok(None);
+            }
+            // Edge-triggered readiness; cap the wait so that a sample that arrived between
+            // take() and poll() is picked up promptly anyway.
+            self.poll
+                .poll(&mut self.events, Some(left.min(Duration::from_millis(2))))
+                .map_err(|e| self.err(e))?;
+        }
+    }
+}
+
+struct RosServer<Req: RosMessage, Resp: RosMessage> {
+    name: String,
+    server: ros2_client::Server<Req, Resp>,
+}
+impl<Req: RosMessage, Resp: RosMessage> ServiceServer<Req, Resp> for RosServer<Req, Resp> {
+    fn try_recv_request(&mut self) -> Result<Option<(RequestId, Req)>, TransportError> {
+        match self.server.receive_request() {
+            Ok(Some((id, req))) => Ok(Some((RequestId(RequestIdInner::Ros(id)), req))),
+            Ok(None) => Ok(None),
+            Err(e) => Err(TransportError::Receive {
+                transport: "ros2",
+                topic: self.name.clone(),
+                detail: format!("{e:?}"),
+            }),
+        }
+    }
+    fn respond(&mut self, id: RequestId, response: Resp) -> Result<(), TransportError> {
+        let err = |detail: String| TransportError::Send {
+            transport: "ros2",
+            topic: self.name.clone(),
+            detail,
+        };
+        let RequestIdInner::Ros(rid) = id.0 else {
+            return Err(err("request id of another transport".into()));
+        };
+        self.server
+            .send_response(rid, response)
+            .map_err(|e| err(format!("{e:?}")))
+    }
+}
+
+struct RosClient<Req: RosMessage, Resp: RosMessage> {
+    name: String,
+    client: ros2_client::Client<Req, Resp>,
+}
+impl<Req: RosMessage, Resp: RosMessage> ServiceClient<Req, Resp> for RosClient<Req, Resp> {
+    fn call(&mut self, request: Req, timeout: Duration) -> Result<Resp, TransportError> {
+        let err = |detail: String| TransportError::Send {
+            transport: "ros2",
+            topic: self.name.clone(),
+            detail,
+        };
+        let id = self
+            .client
+            .send_request(request)
+            .map_err(|e| err(format!("{e:?}")))?;
+        let deadline = Instant::now() + timeout;
+        loop {
+            match self.client.receive_response() {
+                Ok(Some((rid, resp))) if rid == id => return Ok(resp),
+                Ok(Some(_)) => continue,
+                Ok(None) => {}
+                Err(e) => return Err(err(format!("{e:?}"))),
+            }
+            if Instant::now() >= deadline {
+                return Err(TransportError::ServiceTimeout {
+                    service: self.name.clone(),
+                    timeout,
+                });
+            }
+            std::thread::sleep(Duration::from_micros(200));
+        }
+    }
+}
+
+impl Transport for Ros2Transport {
+    fn name(&self) -> &'static str {
+        "ros2"
+    }
+    fn publisher<M: RosMessage>(
+        &mut self,
+        topic: &str,
+        qos: Qos,
+    ) -> Result<Box<dyn Publisher<M>>, TransportError> {
+        let name = split_name(topic)?;
+        let profile = qos_profile(qos);
+        let t = self
+            .node
+            .create_topic(&name, MessageTypeName::new(M::PACKAGE, M::NAME), &profile)
+            .map_err(|e| create_err("topic", topic, e))?;
+        let publisher = self
+            .node
+            .create_publisher::<M>(&t, Some(profile))
+            .map_err(|e| create_err("publisher", topic, e))?;
+        Ok(Box::new(RosPub {
+            topic: topic.into(),
+            publisher,
+        }))
+    }
+    fn subscriber<M: RosMessage>(
+        &mut self,
+        topic: &str,
+        qos: Qos,
+    ) -> Result<Box<dyn Subscriber<M>>, TransportError> {
+        let name = split_name(topic)?;
+        let profile = qos_profile(qos);
+        let t = self
+            .node
+            .create_topic(&name, MessageTypeName::new(M::PACKAGE, M::NAME), &profile)
+            .map_err(|e| create_err("topic", topic, e))?;
+        let mut sub = self
+            .node
+            .create_subscription::<M>(&t, Some(profile))
+            .map_err(|e| create_err("subscription", topic, e))?;
+        let poll = Poll::new().map_err(|e| create_err("poll", topic, e))?;
+        poll.registry()
+            .register(&mut sub, Token(0), Interest::READABLE)
+            .map_err(|e| create_err("poll registration", topic, e))?;
+        Ok(Box::new(RosSub {
+            topic: topic.into(),
+            sub,
+            poll,
+            events: Events::with_capacity(16),
+        }))
+    }
+    fn service_server<Req: RosMessage, Resp: RosMessage>(
+        &mut self,
+        name: &str,
+        srv_type: &str,
+    ) -> Result<Box<dyn ServiceServer<Req, Resp>>, TransportError> {
+        let n = split_name(name)?;
+        let ty = srv_type_name(srv_type)?;
+        let q = qos_profile(Qos::reliable(10));
+        let server = self
+            .node
+            .create_server::<Req, Resp>(ServiceMapping::Enhanced, &n, &ty, q.clone(), q)
+            .map_err(|e| create_err("service server", name, e))?;
+        Ok(Box::new(RosServer {
+            name: name.into(),
+            server,
+        }))
+    }
+    fn service_client<Req: RosMessage, Resp: RosMessage>(
+        &mut self,
+        name: &str,
+        srv_type: &str,
+    ) -> Result<Box<dyn ServiceClient<Req, Resp>>, TransportError> {
+        let n = split_name(name)?;
+        let ty = srv_type_name(srv_type)?;
+        let q = qos_profile(Qos::reliable(10));
+        let client = self
+            .node
+            .create_client::<Req, Resp>(ServiceMapping::Enhanced, &n, &ty, q.clone(), q)
+            .map_err(|e| create_err("service client", name, e))?;
+        Ok(Box::new(RosClient {
+            name: name.into(),
+            client,
+        }))
+    }
+    fn subscriber_count(&self, topic: &str) -> usize {
+        self.node.subscription_count(topic)
+    }
+    fn publisher_count(&self, topic: &str) -> usize {
+        self.node.publisher_count(topic)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vars<'a>(kv: &'a [(&'a str, &'a str)]) -> impl Fn(&str) -> Option<String> + 'a {
+        move |k| kv.iter().find(|(a, _)| *a == k).map(|(_, v)| v.to_string())
+    }
+
+    #[test]
+    fn network_config_follows_ros2_variables() {
+        let c = NetworkConfig::from_vars(vars(&[])).unwrap();
+        assert_eq!(
+            c,
+            NetworkConfig {
+                domain_id: 0,
+                localhost_only: false
+            }
+        );
+        let c = NetworkConfig::from_vars(vars(&[
+            ("ROS_DOMAIN_ID", "42"),
+            ("ROS_LOCALHOST_ONLY", "1"),
+        ]))
+        .unwrap();
+        assert_eq!(
+            c,
+            NetworkConfig {
+                domain_id: 42,
+                localhost_only: true
+            }
+        );
+        let c = NetworkConfig::from_vars(vars(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")]))
+            .unwrap();
+        assert!(c.localhost_only);
+        // The newer variable wins over the deprecated one, as in Jazzy.
+        let c = NetworkConfig::from_vars(vars(&[
+            ("ROS_AUTOMATIC_DISCOVERY_RANGE", "SUBNET"),
+            ("ROS_LOCALHOST_ONLY", "1"),
+        ]))
+        .unwrap();
+        assert!(!c.localhost_only);
+        assert!(NetworkConfig::from_vars(vars(&[("ROS_DOMAIN_ID", "x")])).is_err());
+        assert!(NetworkConfig::from_vars(vars(&[("ROS_DOMAIN_ID", "300")])).is_err());
+        assert!(
+            NetworkConfig::from_vars(vars(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "LAN")])).is_err()
+        );
+    }
+
+    #[test]
+    fn names_split_into_namespace_and_base() {
+        assert!(split_name("/robofly/wrench").is_ok());
+        assert!(split_name("/clock").is_ok());
+        assert!(split_name("clock").is_err());
+        assert!(srv_type_name("std_srvs/srv/Trigger").is_ok());
+        assert!(srv_type_name("std_srvs/Trigger").is_err());
+    }
+}

@@ -1,0 +1,277 @@
+//! The message structs. Field order and types follow the ROS 2 `.msg` definitions exactly;
+//! that order *is* the CDR layout.
+
+use super::RosMessage;
+use serde::{Deserialize, Serialize};
+
+macro_rules! ros_message {
+    ($t:ty, $pkg:literal, $name:literal) => {
+        impl RosMessage for $t {
+            const PACKAGE: &'static str = $pkg;
+            const NAME: &'static str = $name;
+        }
+        impl ros2_client::Message for $t {}
+    };
+}
+
+/// `builtin_interfaces/msg/Time`: a time point (ROS time, simulated or wall clock).
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize, Deserialize,
+)]
+pub struct Time {
+    /// Whole seconds (s).
+    pub sec: i32,
+    /// Nanoseconds past `sec` (ns), `< 1e9`.
+    pub nanosec: u32,
+}
+
+impl Time {
+    /// From nanoseconds since the clock's epoch (ns). Negative times floor toward −∞.
+    pub fn from_nanos(ns: i64) -> Self {
+        let sec = ns.div_euclid(1_000_000_000);
+        let nanosec = ns.rem_euclid(1_000_000_000) as u32;
+        Time {
+            sec: sec as i32,
+            nanosec,
+        }
+    }
+    /// Nanoseconds since the clock's epoch (ns).
+    pub fn as_nanos(&self) -> i64 {
+        self.sec as i64 * 1_000_000_000 + self.nanosec as i64
+    }
+    /// Seconds since the clock's epoch (s).
+    pub fn as_secs_f64(&self) -> f64 {
+        self.as_nanos() as f64 * 1e-9
+    }
+}
+
+/// `builtin_interfaces/msg/Duration`.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize, Deserialize,
+)]
+pub struct Duration {
+    /// Whole seconds (s).
+    pub sec: i32,
+    /// Nanoseconds past `sec` (ns), `< 1e9`.
+    pub nanosec: u32,
+}
+
+impl Duration {
+    /// From nanoseconds (ns).
+    pub fn from_nanos(ns: i64) -> Self {
+        let t = Time::from_nanos(ns);
+        Duration {
+            sec: t.sec,
+            nanosec: t.nanosec,
+        }
+    }
+    /// As nanoseconds (ns).
+    pub fn as_nanos(&self) -> i64 {
+        self.sec as i64 * 1_000_000_000 + self.nanosec as i64
+    }
+}
+
+/// `std_msgs/msg/Header`.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Header {
+    /// Acquisition time (sensor data) or execution time (setpoints).
+    pub stamp: Time,
+    /// Coordinate frame of the data.
+    pub frame_id: String,
+}
+
+/// `geometry_msgs/msg/Vector3`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Vector3 {
+    /// x component (unit given by the containing field).
+    pub x: f64,
+    /// y component.
+    pub y: f64,
+    /// z component.
+    pub z: f64,
+}
+
+/// `geometry_msgs/msg/Wrench`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Wrench {
+    /// Force (N).
+    pub force: Vector3,
+    /// Torque (N·m).
+    pub torque: Vector3,
+}
+
+/// `geometry_msgs/msg/WrenchStamped`: one force/torque sample in the sensor frame.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct WrenchStamped {
+    /// Sample time and sensor frame.
+    pub header: Header,
+    /// Force (N) and torque (N·m).
+    pub wrench: Wrench,
+}
+ros_message!(WrenchStamped, "geometry_msgs", "WrenchStamped");
+
+/// `sensor_msgs/msg/JointState`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct JointState {
+    /// Sample time.
+    pub header: Header,
+    /// Joint names (`left_stroke`, `left_deviation`, `left_rotation`, `right_...`).
+    pub name: Vec<String>,
+    /// Joint angles (rad).
+    pub position: Vec<f64>,
+    /// Joint rates (rad/s).
+    pub velocity: Vec<f64>,
+    /// Joint torques (N·m); empty when not measured.
+    pub effort: Vec<f64>,
+}
+ros_message!(JointState, "sensor_msgs", "JointState");
+
+/// `trajectory_msgs/msg/JointTrajectoryPoint`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct JointTrajectoryPoint {
+    /// Joint angles (rad).
+    pub positions: Vec<f64>,
+    /// Joint rates (rad/s).
+    pub velocities: Vec<f64>,
+    /// Joint accelerations (rad/s²).
+    pub accelerations: Vec<f64>,
+    /// Joint efforts (N·m); unused (empty).
+    pub effort: Vec<f64>,
+    /// Execution time relative to `header.stamp` of the trajectory.
+    pub time_from_start: Duration,
+}
+
+/// `trajectory_msgs/msg/JointTrajectory`: a chunk of time-stamped joint setpoints.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct JointTrajectory {
+    /// `stamp` = rig time of `time_from_start = 0`.
+    pub header: Header,
+    /// Joint names, in the order of the point vectors.
+    pub joint_names: Vec<String>,
+    /// Setpoints.
+    pub points: Vec<JointTrajectoryPoint>,
+}
+ros_message!(JointTrajectory, "trajectory_msgs", "JointTrajectory");
+
+/// `diagnostic_msgs/msg/KeyValue`.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct KeyValue {
+    /// Key.
+    pub key: String,
+    /// Value (text).
+    pub value: String,
+}
+
+/// `diagnostic_msgs/msg/DiagnosticStatus`.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct DiagnosticStatus {
+    /// 0 OK, 1 WARN, 2 ERROR, 3 STALE.
+    pub level: u8,
+    /// Component name.
+    pub name: String,
+    /// Human-readable summary.
+    pub message: String,
+    /// Hardware identifier.
+    pub hardware_id: String,
+    /// Values.
+    pub values: Vec<KeyValue>,
+}
+
+impl DiagnosticStatus {
+    /// Level OK.
+    pub const OK: u8 = 0;
+    /// Level WARN.
+    pub const WARN: u8 = 1;
+    /// Level ERROR.
+    pub const ERROR: u8 = 2;
+    /// Level STALE.
+    pub const STALE: u8 = 3;
+}
+
+/// `diagnostic_msgs/msg/DiagnosticArray`: rig health.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct DiagnosticArray {
+    /// Report time.
+    pub header: Header,
+    /// One status per component.
+    pub status: Vec<DiagnosticStatus>,
+}
+ros_message!(DiagnosticArray, "diagnostic_msgs", "DiagnosticArray");
+
+/// `rosgraph_msgs/msg/Clock`: simulated time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Clock {
+    /// Current simulated time.
+    pub clock: Time,
+}
+ros_message!(Clock, "rosgraph_msgs", "Clock");
+
+/// `std_srvs/srv/Trigger` request (empty; rosidl adds a placeholder byte).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct TriggerRequest {
+    /// Placeholder that rosidl generates for empty structures; always 0.
+    pub structure_needs_at_least_one_member: u8,
+}
+ros_message!(TriggerRequest, "std_srvs", "Trigger_Request");
+
+/// `std_srvs/srv/Trigger` response.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct TriggerResponse {
+    /// Whether the action was carried out.
+    pub success: bool,
+    /// What happened, or why not.
+    pub message: String,
+}
+ros_message!(TriggerResponse, "std_srvs", "Trigger_Response");
+
+/// `robofly_msgs/msg/WrenchBatch`: consecutive F/T samples in one message, for high rates.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct WrenchBatch {
+    /// `stamp` = time of the first sample; `frame_id` = sensor frame.
+    pub header: Header,
+    /// Sample period (ns).
+    pub sample_period_ns: u32,
+    /// Index of the first sample since the rig started (counts every sample, so a gap
+    /// between batches is visible).
+    pub first_index: u64,
+    /// Forces (N), one per sample.
+    pub force: Vec<Vector3>,
+    /// Torques (N·m), one per sample.
+    pub torque: Vec<Vector3>,
+}
+ros_message!(WrenchBatch, "robofly_msgs", "WrenchBatch");
+
+/// `robofly_msgs/msg/ActuatorPoint`: one actuator-level setpoint.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct ActuatorPoint {
+    /// Execution time relative to the trajectory's `header.stamp`.
+    pub time_from_start: Duration,
+    /// Stepper positions (steps from the home index), one per stepper.
+    pub stepper_index: Vec<i32>,
+    /// Servo pulse widths (µs), one per servo.
+    pub servo_pulse_us: Vec<f64>,
+}
+
+/// `robofly_msgs/msg/ActuatorTrajectory`: a chunk of actuator setpoints.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct ActuatorTrajectory {
+    /// `stamp` = rig time of `time_from_start = 0`.
+    pub header: Header,
+    /// Names of the stepper axes, in `stepper_index` order.
+    pub stepper_names: Vec<String>,
+    /// Names of the servo axes, in `servo_pulse_us` order.
+    pub servo_names: Vec<String>,
+    /// Setpoints.
+    pub points: Vec<ActuatorPoint>,
+}
+ros_message!(ActuatorTrajectory, "robofly_msgs", "ActuatorTrajectory");
+
+/// The six joint names, in the order used on every topic.
+pub const JOINT_NAMES: [&str; 6] = [
+    "left_stroke",
+    "left_deviation",
+    "left_rotation",
+    "right_stroke",
+    "right_deviation",
+    "right_rotation",
+];

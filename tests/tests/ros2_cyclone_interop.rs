@@ -1,0 +1,168 @@
+//! Interop with an independent DDS implementation: an Eclipse Cyclone DDS subscriber
+//! (PyPI `cyclonedds`) receives the rig's WrenchStamped and JointState with the right values,
+//! and a Cyclone publisher's joint setpoints are executed by the rig. Runs in a private
+//! network namespace with only `lo` (multicast on, 224.0.0.0/4 routed to lo).
+
+mod ros2_support;
+
+use robofly::controller::{self, LinearMotorMap, SafetyLimits, SineTrajectory, StreamConfig};
+use robofly::record::BagWriter;
+use robofly::rig_node::{self, ClockMode, RigNodeConfig, TrackingBackend};
+use robofly::transport::ros2::{NetworkConfig, Ros2Transport};
+use robofly::wire::JOINT_NAMES;
+use std::collections::BTreeMap;
+use std::process::Command;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+const NET: NetworkConfig = NetworkConfig {
+    domain_id: 0,
+    localhost_only: true,
+};
+
+#[test]
+fn ros2_cyclone_interop() {
+    robofly::netns::isolated_test("ros2_cyclone_interop", || {
+        let Some(py) = ros2_support::python(&["cyclonedds"]) else {
+            return;
+        };
+        let tmp = tempfile::tempdir().unwrap();
+        let stop = Arc::new(AtomicBool::new(false));
+        let stop_rig = stop.clone();
+        let rig = std::thread::spawn(move || {
+            let cfg = RigNodeConfig {
+                mode: ClockMode::RealTime,
+                keep_samples: true,
+                ..Default::default()
+            };
+            let mut t = Ros2Transport::create("rig", NET).unwrap();
+            rig_node::run_rig(&mut t, &mut TrackingBackend::default(), &cfg, stop_rig).unwrap()
+        });
+
+        // Phase 1: Cyclone listens while the Rust controller streams a maneuver.
+        let listen_out = tmp.path().join("listen.json");
+        let mut listener = Command::new(&py)
+            .arg(ros2_support::script("cyclone_interop.py"))
+            .args(["listen", "--seconds", "5", "--out"])
+            .arg(&listen_out)
+            .spawn()
+            .unwrap();
+        let cfg = StreamConfig {
+            duration_s: 2.0,
+            ..Default::default()
+        };
+        let map = LinearMotorMap::default();
+        let plan = controller::plan(
+            &SineTrajectory::default(),
+            SafetyLimits::default(),
+            &map,
+            &cfg,
+        )
+        .unwrap();
+        let mut bag = BagWriter::create(tmp.path().join("bag")).unwrap();
+        {
+            let mut t = Ros2Transport::create("controller", NET).unwrap();
+            controller::stream(&mut t, &plan, &map, &cfg, &mut bag).unwrap();
+        }
+        bag.finish().unwrap();
+        assert!(
+            listener.wait().unwrap().success(),
+            "Cyclone listener failed"
+        );
+
+        // Phase 2: Cyclone publishes setpoints; the rig executes them.
+        let publish_out = tmp.path().join("publish.json");
+        let status = Command::new(&py)
+            .arg(ros2_support::script("cyclone_interop.py"))
+            .args(["publish", "--points", "400", "--out"])
+            .arg(&publish_out)
+            .status()
+            .unwrap();
+        assert!(status.success(), "Cyclone publisher failed");
+        let sent: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&publish_out).unwrap()).unwrap();
+        let sent = sent["setpoints"].as_array().unwrap().clone();
+        let last_stamp = sent.last().unwrap()[0].as_i64().unwrap();
+        // Let the rig run past the last Cyclone setpoint (rig time is wall time here).
+        while robofly_now_ns() < last_stamp + 200_000_000 {
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        stop.store(true, Ordering::Relaxed);
+        let report = rig.join().unwrap();
+        let samples: BTreeMap<i64, rig_node::RigSample> = report.samples.iter().copied().collect();
+
+        // Cyclone received the rig's wrench and joint states, values equal to the rig's.
+        let got: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&listen_out).unwrap()).unwrap();
+        let wrench = got["wrench"].as_array().unwrap();
+        assert!(
+            wrench.len() >= 100,
+            "Cyclone got only {} wrench samples",
+            wrench.len()
+        );
+        let mut nonzero = 0;
+        for row in wrench {
+            let ns = row[0].as_i64().unwrap();
+            assert_eq!(row[1], "ft_sensor");
+            let s = samples
+                .get(&ns)
+                .unwrap_or_else(|| panic!("no rig sample at {ns}"));
+            let vals: Vec<f64> = (2..8).map(|k| row[k].as_f64().unwrap()).collect();
+            assert_eq!(vals[..3], s.force, "force at {ns}");
+            assert_eq!(vals[3..], s.torque, "torque at {ns}");
+            nonzero += usize::from(vals.iter().any(|v| *v != 0.0));
+        }
+        assert!(
+            nonzero > 0,
+            "all wrenches were zero; the maneuver did not reach Cyclone"
+        );
+        let states = got["joint_states"].as_array().unwrap();
+        assert!(
+            states.len() >= 100,
+            "Cyclone got only {} joint states",
+            states.len()
+        );
+        for row in states {
+            let ns = row[0].as_i64().unwrap();
+            let names: Vec<&str> = row[1]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|n| n.as_str().unwrap())
+                .collect();
+            assert_eq!(names, JOINT_NAMES);
+            let pos: Vec<f64> = row[2]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
+            assert_eq!(pos, samples[&ns].position, "joint state at {ns}");
+        }
+
+        // The rig executed every Cyclone setpoint at its stamp, exactly.
+        assert_eq!(sent.len(), 400);
+        for row in &sent {
+            let ns = row[0].as_i64().unwrap();
+            let pos: Vec<f64> = row[1]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
+            let s = samples
+                .get(&ns)
+                .unwrap_or_else(|| panic!("rig has no sample at Cyclone setpoint {ns}"));
+            assert_eq!(pos, s.position, "rig position at Cyclone setpoint {ns}");
+        }
+        assert_eq!(report.underruns, 0);
+        assert_eq!(report.refused_chunks, 0);
+    });
+}
+
+fn robofly_now_ns() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos() as i64
+}
