@@ -1176,7 +1176,6 @@ mod tests {
     }
 
     #[test]
-    #[ignore = "needs fit::periodic_closure"]
     fn zero_strength_is_closed_global() {
         let model = ManeuverModel::seed_default();
         let g = model
