@@ -1408,4 +1408,95 @@ mod tests {
             max_relative = 1e-12
         );
     }
+
+    #[test]
+    fn closed_generation_is_continuous_limited_and_superposes() {
+        let model = ManeuverModel::seed_default();
+        let opts = GenerateOptions::default();
+        let g = model
+            .generate(
+                &ManeuverRequest::single(Maneuver::FzUp, Strength::FractionOfMax(1.2)),
+                &opts,
+            )
+            .unwrap();
+        assert!(g.closed);
+        assert!(g.wingbeat.max_jump(0) < 1e-9, "{}", g.wingbeat.max_jump(0));
+        let hit = g.limited_by.expect("F_z up at 1.2 F*max exceeds 90°");
+        assert!(g.applied_scale < 1.0);
+        for w in Wing::BOTH {
+            assert!(peak_abs(&g.wingbeat, w, Angle::Stroke, 512) <= hit.limit_rad);
+        }
+        // The closure is linear in the coefficients: superposition survives it.
+        let free = GenerateOptions {
+            limits: None,
+            ..opts
+        };
+        let gen_ = |c: Vec<(Maneuver, Strength)>| {
+            model
+                .generate(
+                    &ManeuverRequest {
+                        components: c,
+                        variant: Variant::Full,
+                    },
+                    &free,
+                )
+                .unwrap()
+                .wingbeat
+        };
+        let z = gen_(vec![(Maneuver::Fy, Strength::Value(0.0))]);
+        let a = gen_(vec![(Maneuver::Fy, Strength::Value(0.2e-4))]);
+        let b = gen_(vec![(Maneuver::MyUp, Strength::Value(0.1e-4))]);
+        let ab = gen_(vec![
+            (Maneuver::Fy, Strength::Value(0.2e-4)),
+            (Maneuver::MyUp, Strength::Value(0.1e-4)),
+        ]);
+        for w in Wing::BOTH {
+            for an in Angle::ALL {
+                for s in [Stroke::Down, Stroke::Up] {
+                    let (zc, ac, bc, abc) = (
+                        z.coeffs(w, an).get(s),
+                        a.coeffs(w, an).get(s),
+                        b.coeffs(w, an).get(s),
+                        ab.coeffs(w, an).get(s),
+                    );
+                    for i in 0..zc.len() {
+                        assert_relative_eq!(
+                            abc[i] - zc[i],
+                            (ac[i] - zc[i]) + (bc[i] - zc[i]),
+                            epsilon = 1e-9
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        /// Deviation is linear in the strengths and mirroring flips asymmetric maneuvers.
+        #[test]
+        fn deviation_linear_and_mirrored(x in -1.5f64..1.5, y in -1.5f64..1.5, k in 0usize..3) {
+            let model = ManeuverModel::seed_default();
+            let m = [Maneuver::Fy, Maneuver::Mx, Maneuver::Mz][k];
+            let fmax = model.table(m).unwrap().range.max;
+            let fz = model.table(Maneuver::FzUp).unwrap().range.max;
+            let (vx, vy) = (x * fmax, y.abs() * fz);
+            let d1 = model.deviation(&[(m, vx)]).unwrap();
+            let d2 = model.deviation(&[(Maneuver::FzUp, vy)]).unwrap();
+            let d12 = model.deviation(&[(m, vx), (Maneuver::FzUp, vy)]).unwrap();
+            let dm = model.deviation(&[(m, -vx)]).unwrap();
+            for w in Wing::BOTH {
+                for an in Angle::ALL {
+                    for s in [Stroke::Down, Stroke::Up] {
+                        let (a, b, ab) = (d1.get(w).get(an).get(s), d2.get(w).get(an).get(s), d12.get(w).get(an).get(s));
+                        let mir = dm.get(w.other()).get(an).get(s);
+                        for i in 0..a.len() {
+                            proptest::prop_assert!((ab[i] - a[i] - b[i]).abs() < 1e-12);
+                            proptest::prop_assert!((mir[i] - a[i]).abs() < 1e-12);
+                        }
+                    }
+                }
+            }
+        }
+    }
 }
