@@ -578,6 +578,12 @@ impl QsModel {
         self.reference_s
     }
 
+    /// Loads in body coordinates: the same force and moment (about the same reference point),
+    /// rotated from the stroke-plane to the body frame with `R_strkᵀ`.
+    pub fn to_body(&self, loads: &Loads) -> Loads {
+        loads.rotated(&self.config.geometry.stroke_plane.stroke_to_body())
+    }
+
     /// Joint of `wing` in stroke-plane coordinates relative to the body origin (m).
     pub fn joint_stroke_m(&self, wing: Wing) -> Vector3<f64> {
         *self.joint_s.get(wing)
@@ -1024,6 +1030,27 @@ mod tests {
         s2.rotation[1] = 2000.0;
         let l = model.wing_loads(Wing::Right, &s2, &BodyMotion::STATIONARY);
         assert!(l.rotational.force_n.z > 0.0);
+    }
+
+    #[test]
+    fn body_frame_loads() {
+        // A stroke-plane force along −z_s, expressed in body coordinates.
+        let model = QsModel::new(QsConfig::fly()).unwrap();
+        let l = Loads {
+            force_n: Vector3::new(0.0, 0.0, -1.0),
+            moment_nm: Vector3::new(0.0, 2.0, 0.0),
+        };
+        let b = model.to_body(&l);
+        let beta = crate::frames::SEED_STROKE_PLANE_ANGLE_RAD;
+        // Row 2 of R_strk is z_s in body coordinates: (sin β, 0, cos β).
+        assert_relative_eq!(
+            b.force_n,
+            -Vector3::new(beta.sin(), 0.0, beta.cos()),
+            epsilon = 1e-15
+        );
+        assert_relative_eq!(b.moment_nm, Vector3::new(0.0, 2.0, 0.0), epsilon = 1e-15);
+        // Hovering body (pitched up 55°): the lift points to the body's dorsal side and forward.
+        assert!(b.force_n.x > 0.0 && b.force_n.z < 0.0);
     }
 
     #[test]
