@@ -500,7 +500,8 @@ pub struct LimitHit {
     pub wing: Wing,
     /// The angle (stroke or deviation).
     pub angle: Angle,
-    /// Peak |angle| of the unscaled request (rad).
+    /// Peak |angle| (rad) of the unscaled request (in [`GeneratedManeuver::limited_by`]) or of
+    /// the wingbeat checked (in [`ManeuverError::GlobalExceedsLimits`]).
     pub peak_rad: f64,
     /// The limit (rad).
     pub limit_rad: f64,
@@ -519,7 +520,8 @@ pub struct GeneratedManeuver {
     pub variant: Variant,
     /// Scale on the deviation (1 if the rig limits were not hit).
     pub applied_scale: f64,
-    /// The limit that forced the reduction (evaluated at scale 1), if any.
+    /// The limit that forced the reduction, if any: the wing and angle that bind at the
+    /// applied scale, with their peak |angle| at scale 1.
     pub limited_by: Option<LimitHit>,
     /// Which table each component used.
     pub sources: Vec<ManeuverSource>,
@@ -813,10 +815,10 @@ impl ManeuverModel {
                         if let Some(h0) = worst_violation(&base, &lim, n) {
                             return Err(ManeuverError::GlobalExceedsLimits { hit: h0 });
                         }
-                        limited_by = Some(hit);
                         // Bisection on the scale: lo feasible, hi infeasible.
                         let (mut lo, mut hi) = (0.0f64, 1.0f64);
                         let mut best = base;
+                        let mut binding = hit;
                         let tol = if opts.scale_tolerance > 0.0 {
                             opts.scale_tolerance
                         } else {
@@ -825,13 +827,23 @@ impl ManeuverModel {
                         while hi - lo > tol {
                             let mid = 0.5 * (lo + hi);
                             let wb = build(mid)?;
-                            if worst_violation(&wb, &lim, n).is_none() {
-                                lo = mid;
-                                best = wb;
-                            } else {
-                                hi = mid;
+                            match worst_violation(&wb, &lim, n) {
+                                None => {
+                                    lo = mid;
+                                    best = wb;
+                                }
+                                Some(h) => {
+                                    hi = mid;
+                                    binding = h;
+                                }
                             }
                         }
+                        // Report the constraint that binds at the applied scale, with its
+                        // peak at the full (unscaled) request.
+                        limited_by = Some(LimitHit {
+                            peak_rad: peak_abs(&full, binding.wing, binding.angle, n),
+                            ..binding
+                        });
                         scale = lo;
                         best
                     }
