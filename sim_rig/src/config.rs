@@ -170,11 +170,8 @@ pub struct TruthConfig {
     pub added_mass: bool,
     /// Chordwise centre of pressure moving with the angle of attack (Dickinson et al. 1999).
     pub moving_center_of_pressure: bool,
-    /// First-order (Wagner) lag of the circulatory (translational) force.
+    /// Wagner lag of the circulatory (translational) force (Jones' two-lag form).
     pub wagner_lag: bool,
-    /// Wagner lag constant in semichords travelled, `s₀` (–). Default 4.74 (equal lag area to
-    /// R. T. Jones' approximation of Wagner's function).
-    pub wagner_semichords: f64,
     /// Wing inertia under the wings' angular accelerations.
     pub wing_inertia: bool,
     /// Gravity and buoyancy of the wings.
@@ -188,7 +185,6 @@ impl Default for TruthConfig {
             added_mass: true,
             moving_center_of_pressure: true,
             wagner_lag: true,
-            wagner_semichords: 4.74,
             wing_inertia: true,
             gravity_buoyancy: true,
         }
@@ -203,7 +199,6 @@ impl TruthConfig {
             added_mass: false,
             moving_center_of_pressure: false,
             wagner_lag: false,
-            wagner_semichords: 4.74,
             wing_inertia: false,
             gravity_buoyancy: false,
         }
@@ -412,7 +407,6 @@ impl RigConfig {
             "fluid.kinematic_viscosity_m2_s",
             self.fluid.kinematic_viscosity_m2_s,
         )?;
-        positive("truth.wagner_semichords", self.truth.wagner_semichords)?;
         let a = &self.actuators;
         let s = &a.stepper;
         if s.steps_per_rev == 0

@@ -9,8 +9,10 @@
 //!   translational force of each element acts at `x̂_cp = 0.82·α̂/π + 0.05` chords behind the
 //!   leading edge instead of on the span axis: extra pitching moment `−c(f − x̂_cp)·F_z` about
 //!   the span axis per element (`f`: pitch axis behind the leading edge, in chords).
-//! * **Wagner lag** of the circulatory (translational) load: first-order lag in the wing
-//!   frame, `dL/ds = (L_qs − L)/s₀` over semichords travelled `ds/dt = 2U(r₂)/c̄`.
+//! * **Wagner lag** of the circulatory (translational) load, wing frame: every change of the
+//!   QS translational load builds up with Wagner's indicial function in R. T. Jones' (1938)
+//!   form `Φ(s) = 1 − 0.165e^{−0.0455s} − 0.335e^{−0.3s}` (half at once, the rest through two
+//!   first-order lags), over semichords travelled `ds/dt = 2U(r₂)/c̄`.
 //! * **Added mass** (Sane & Dickinson 2002, J. Exp. Biol. 205:1087, their eq. for `F_a`,
 //!   per element): normal force `−(π/4)ρc²Δr·u̇_n` at mid-chord, with `u̇_n` the rate of the
 //!   normal velocity of the mid-chord point in the wing frame, `u̇_n = ω̇_x r − ω̇_y x_mc`
@@ -220,9 +222,21 @@ pub struct LoadModel {
     /// Wagner: r₂ (m) and mean chord c̄ (m).
     r2_m: f64,
     mean_chord_m: f64,
-    /// Wagner state per wing: lagged translational force and joint moment, wing frame.
-    lag: PerWing<[f64; 6]>,
-    lag_started: bool,
+    /// Wagner state per wing (translational force and joint moment, wing frame).
+    lag: PerWing<WagnerState>,
+}
+
+/// R. T. Jones' (1938) approximation of Wagner's function,
+/// `Φ(s) = 1 − 0.165 e^{−0.0455 s} − 0.335 e^{−0.3 s}`, `s` in semichords travelled.
+const WAGNER_A: [f64; 2] = [0.165, 0.335];
+const WAGNER_B: [f64; 2] = [0.0455, 0.3];
+
+/// Lag states of the six wing-frame translational components.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct WagnerState {
+    prev: [f64; 6],
+    y1: [f64; 6],
+    y2: [f64; 6],
 }
 
 /// Fast `atan(q)` for `q ∈ [0, 1]` (absolute error < 2·10⁻⁶ rad).
@@ -292,7 +306,6 @@ impl LoadModel {
             r2_m: pf.root_offset_m + pf.r_hat(2) * pf.length_m,
             mean_chord_m: pf.area_m2 / pf.length_m,
             lag: PerWing::default(),
-            lag_started: false,
         })
     }
 
@@ -324,7 +337,6 @@ impl LoadModel {
     /// Reset the Wagner state (as after a long rest).
     pub fn reset(&mut self) {
         self.lag = PerWing::default();
-        self.lag_started = false;
     }
 
     /// Moment of inertia of `pose`'s wing about its stroke axis (kg·m²).
@@ -381,19 +393,22 @@ impl LoadModel {
                     mw.y += self.cop_moment(pose);
                 }
                 if wagner {
-                    let lag = self.lag.get_mut(wing);
-                    if !self.lag_started {
-                        *lag = [0.0; 6];
-                    }
+                    let st = self.lag.get_mut(wing);
                     let v = pose.angular_velocity.cross(&(pose.span_axis() * self.r2_m));
                     let ds = 2.0 * v.norm() / self.mean_chord_m * dt_s;
-                    let k = 1.0 - (-ds / t.wagner_semichords).exp();
+                    let (e1, e2) = ((-WAGNER_B[0] * ds).exp(), (-WAGNER_B[1] * ds).exp());
                     let target = [fw.x, fw.y, fw.z, mw.x, mw.y, mw.z];
+                    let mut out = [0.0; 6];
                     for i in 0..6 {
-                        lag[i] += k * (target[i] - lag[i]);
+                        // Indicial response 1 − A₁e^{−b₁s} − A₂e^{−b₂s} to each change.
+                        let d = target[i] - st.prev[i];
+                        st.y1[i] = st.y1[i] * e1 + WAGNER_A[0] * d;
+                        st.y2[i] = st.y2[i] * e2 + WAGNER_A[1] * d;
+                        st.prev[i] = target[i];
+                        out[i] = target[i] - st.y1[i] - st.y2[i];
                     }
-                    fw = Vector3::new(lag[0], lag[1], lag[2]);
-                    mw = Vector3::new(lag[3], lag[4], lag[5]);
+                    fw = Vector3::new(out[0], out[1], out[2]);
+                    mw = Vector3::new(out[3], out[4], out[5]);
                 }
                 let f = r * fw;
                 let m = r * mw + joint.cross(&f);
@@ -440,11 +455,6 @@ impl LoadModel {
             };
         }
         parts
-    }
-
-    /// Mark the end of a load evaluation of both wings (the Wagner state is now live).
-    pub fn finish_step(&mut self) {
-        self.lag_started = true;
     }
 
     /// Extra pitching moment (wing `y`) of the moving centre of pressure (N·m).

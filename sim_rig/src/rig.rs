@@ -364,7 +364,6 @@ impl Rig {
             sum.gravity_buoyancy += rig.gravity_buoyancy;
             *wings_rig.get_mut(w) = rig;
         }
-        self.loads.finish_step();
         let parts_sensor = LoadParts {
             hydrodynamic: geo.to_sensor(&sum.hydrodynamic),
             added_mass: geo.to_sensor(&sum.added_mass),

@@ -1,0 +1,65 @@
+//! Real-time factor of the whole rig: 2 wings, 50 elements each, every truth term on, default
+//! actuators and the default 1 kHz sensor, driven at 1 kHz through the motor map with the
+//! seed's global wingbeat at 0.26 Hz. One iteration = 1 s of simulated time (1000 steps).
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use kinematics::fit::periodic_closure;
+use kinematics::seed::global_wingbeat;
+use kinematics::wingbeat::{PerAngle, PerWing};
+use sim_rig::{Commands, Rig, RigConfig};
+
+fn bench(c: &mut Criterion) {
+    let mut wb = periodic_closure(&global_wingbeat()).expect("closure");
+    wb.frequency_hz = 0.26;
+    let cfg = RigConfig::default();
+    let mut rig = Rig::new(cfg, 1).expect("rig");
+    let map = rig.motor_map().clone();
+    // Precompute 1 s of commands so the benchmark measures the rig only.
+    let cmds: Vec<Commands> = (1..=1000)
+        .map(|k| {
+            let t = k as f64 * 1e-3;
+            let a = PerWing::from_fn(|w| {
+                let s = wb.wing_state(w, t);
+                PerAngle {
+                    stroke: s.stroke[0],
+                    deviation: s.deviation[0],
+                    rotation: s.rotation[0],
+                }
+            });
+            map.commands(&a).expect("within limits")
+        })
+        .collect();
+    rig.set_rest_pose(&PerWing::from_fn(|w| {
+        let s = wb.wing_state(w, 0.0);
+        PerAngle {
+            stroke: s.stroke[0],
+            deviation: s.deviation[0],
+            rotation: s.rotation[0],
+        }
+    }))
+    .expect("pose");
+    let mut g = c.benchmark_group("rig");
+    g.sample_size(20);
+    g.bench_function("one_simulated_second_1khz_all_terms", |b| {
+        b.iter(|| {
+            let mut r = rig.clone();
+            let mut n = 0usize;
+            for cmd in &cmds {
+                let m = r.step(cmd, 1e-3).expect("step");
+                n += m.sensor.is_some() as usize;
+            }
+            black_box(n)
+        })
+    });
+    let mut ideal = rig.clone();
+    g.bench_function("one_step_loads_only", |b| {
+        let s = PerWing::from_fn(|w| wb.wing_state(w, 1.0));
+        b.iter(|| black_box(ideal.step_joints(black_box(&s), 1e-3).expect("step")))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
