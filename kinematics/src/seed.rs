@@ -179,7 +179,6 @@ pub(crate) struct Node<'a> {
     pub table: &'a Table,
 }
 
-#[allow(dead_code)] // a few accessors are kept for symmetry (opt_sub, opt_f64)
 impl<'a> Node<'a> {
     pub fn root(file: &'a str, table: &'a Table) -> Self {
         Node {
@@ -273,13 +272,6 @@ impl<'a> Node<'a> {
         }
     }
 
-    pub fn opt_sub(&self, key: &str) -> Result<Option<Node<'a>>, SeedError> {
-        match self.opt(key) {
-            None => Ok(None),
-            Some(_) => self.sub(key).map(Some),
-        }
-    }
-
     /// A finite float (integers accepted).
     pub fn f64(&self, key: &str) -> Result<f64, SeedError> {
         let v = self.get(key)?;
@@ -288,13 +280,6 @@ impl<'a> Node<'a> {
             return Err(self.out_of_range(key, x, "must be finite"));
         }
         Ok(x)
-    }
-
-    pub fn opt_f64(&self, key: &str) -> Result<Option<f64>, SeedError> {
-        match self.opt(key) {
-            None => Ok(None),
-            Some(_) => self.f64(key).map(Some),
-        }
     }
 
     pub fn str(&self, key: &str) -> Result<&'a str, SeedError> {
