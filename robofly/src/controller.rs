@@ -8,6 +8,9 @@
 //! `/robofly/actuator_setpoints`). Every chunk it publishes goes into the recording, as does
 //! every sensor message it receives.
 
+// Joint loops index several per-joint arrays at once; indices read clearer than zips.
+#![allow(clippy::needless_range_loop)]
+
 use crate::record::{BagWriter, RecordError};
 use crate::topics;
 use crate::transport::{Publisher, Subscriber, Transport, TransportError};
@@ -418,6 +421,9 @@ pub struct StreamReport {
     pub chunk_sent: Vec<(i64, i64)>,
 }
 
+/// One planned control period: joint setpoint, stepper indices (steps), servo pulses (µs).
+pub type PlannedPoint = (JointSetpoint, Vec<i32>, Vec<f64>);
+
 /// Build all setpoints of a maneuver (checked by the safety filter and mapped to actuators)
 /// before anything is sent: a refused setpoint refuses the whole maneuver.
 pub fn plan(
@@ -425,7 +431,7 @@ pub fn plan(
     limits: SafetyLimits,
     map: &dyn MotorMap,
     cfg: &StreamConfig,
-) -> Result<Vec<(JointSetpoint, Vec<i32>, Vec<f64>)>, StreamError> {
+) -> Result<Vec<PlannedPoint>, StreamError> {
     if !(cfg.control_rate_hz > 0.0 && cfg.control_rate_hz <= 1e5) {
         return Err(StreamError::Config {
             key: "control_rate_hz",
@@ -495,7 +501,7 @@ fn nonneg(ns: i64) -> u64 {
 /// clock has passed the last setpoint by `tail_s`.
 pub fn stream<T: Transport>(
     t: &mut T,
-    plan: &[(JointSetpoint, Vec<i32>, Vec<f64>)],
+    plan: &[PlannedPoint],
     map: &dyn MotorMap,
     cfg: &StreamConfig,
     bag: &mut BagWriter,

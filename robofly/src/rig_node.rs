@@ -16,6 +16,9 @@
 //!
 //! The physics is behind [`RigBackend`] (the `sim_rig` simulator, or real hardware).
 
+// Joint loops index several per-joint arrays at once; indices read clearer than zips.
+#![allow(clippy::needless_range_loop)]
+
 use crate::controller::{JOINTS, JointSetpoint};
 use crate::topics;
 use crate::transport::{Publisher, ServiceServer, Subscriber, Transport, TransportError};
@@ -214,6 +217,7 @@ pub struct RigReport {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(clippy::large_enum_variant)] // a few hundred bytes on the stack of one loop
 enum Motion {
     Idle,
     Tracking,
