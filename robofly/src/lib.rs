@@ -8,3 +8,4 @@ pub mod rig_node;
 pub mod topics;
 pub mod transport;
 pub mod wire;
+pub mod sim_backend;

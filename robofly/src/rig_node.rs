@@ -41,8 +41,10 @@ pub struct RigSample {
     pub torque: [f64; 3],
     /// Steps lost by each stroke stepper so far (left, right).
     pub lost_steps: [i64; 2],
-    /// Whether any actuator saturated (rate/torque limit) in this step.
+    /// Whether any actuator or the sensor saturated in this step.
     pub saturated: bool,
+    /// The joint setpoint the rig executed in this step (rad), filled in by the node.
+    pub commanded: [f64; JOINTS],
 }
 
 /// The physics of the rig: the simulator or the hardware driver.
@@ -101,6 +103,7 @@ impl RigBackend for TrackingBackend {
             torque,
             lost_steps: [0, 0],
             saturated: false,
+            commanded: sp.position,
         };
         self.last
     }
@@ -587,7 +590,8 @@ pub fn run_rig<T: Transport, B: RigBackend>(
             }
         };
         last_sp = sp;
-        let s = backend.step(&sp, dt_s);
+        let mut s = backend.step(&sp, dt_s);
+        s.commanded = sp.position;
         step += 1;
         report.steps = step;
         lost_steps = s.lost_steps;

@@ -7,7 +7,8 @@ mod ros2_support;
 
 use robofly::controller::{self, LinearMotorMap, SafetyLimits, SineTrajectory, StreamConfig};
 use robofly::record::BagWriter;
-use robofly::rig_node::{self, ClockMode, RigNodeConfig, TrackingBackend};
+use robofly::rig_node::{self, ClockMode, RigNodeConfig};
+use robofly::sim_backend::SimRigBackend;
 use robofly::transport::ros2::{NetworkConfig, Ros2Transport};
 use robofly::wire::JOINT_NAMES;
 use std::collections::BTreeMap;
@@ -36,7 +37,13 @@ fn ros2_cyclone_interop() {
                 ..Default::default()
             };
             let mut t = Ros2Transport::create("rig", NET).unwrap();
-            rig_node::run_rig(&mut t, &mut TrackingBackend::default(), &cfg, stop_rig).unwrap()
+            rig_node::run_rig(
+                &mut t,
+                &mut SimRigBackend::new(sim_rig::config::RigConfig::default(), 7).unwrap(),
+                &cfg,
+                stop_rig,
+            )
+            .unwrap()
         });
 
         // Phase 1: Cyclone listens while the Rust controller streams a maneuver.
@@ -153,7 +160,10 @@ fn ros2_cyclone_interop() {
             let s = samples
                 .get(&ns)
                 .unwrap_or_else(|| panic!("rig has no sample at Cyclone setpoint {ns}"));
-            assert_eq!(pos, s.position, "rig position at Cyclone setpoint {ns}");
+            assert_eq!(
+                pos, s.commanded,
+                "rig setpoint executed at Cyclone stamp {ns}"
+            );
         }
         assert_eq!(report.underruns, 0);
         assert_eq!(report.refused_chunks, 0);

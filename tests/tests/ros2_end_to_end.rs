@@ -7,7 +7,8 @@ mod ros2_support;
 
 use robofly::controller::{self, LinearMotorMap, SafetyLimits, SineTrajectory, StreamConfig};
 use robofly::record::BagWriter;
-use robofly::rig_node::{self, ClockMode, RigNodeConfig, RigReport, TrackingBackend};
+use robofly::rig_node::{self, ClockMode, RigNodeConfig, RigReport};
+use robofly::sim_backend::SimRigBackend;
 use robofly::transport::ros2::{NetworkConfig, Ros2Transport};
 use robofly::wire::*;
 use std::collections::BTreeMap;
@@ -37,7 +38,13 @@ fn run(mode: ClockMode, duration_s: f64) -> Run {
     };
     let rig = std::thread::spawn(move || {
         let mut t = Ros2Transport::create("rig", NET).unwrap();
-        rig_node::run_rig(&mut t, &mut TrackingBackend::default(), &rig_cfg, stop_rig).unwrap()
+        rig_node::run_rig(
+            &mut t,
+            &mut SimRigBackend::new(sim_rig::config::RigConfig::default(), 7).unwrap(),
+            &rig_cfg,
+            stop_rig,
+        )
+        .unwrap()
     });
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("maneuver");
@@ -152,7 +159,7 @@ fn check(r: &Run) {
         .flat_map(|c| c.points.iter().map(|p| p.positions[0]))
         .collect();
     for (k, s) in stamps.iter().zip(&plan_pos) {
-        assert_eq!(rig_samples[k].position[0], *s);
+        assert_eq!(rig_samples[k].commanded[0], *s);
     }
     // The per-sample topic (sensor-data QoS, best effort): whatever arrived is exact.
     let singles: Vec<WrenchStamped> = read(&r.dir, robofly::topics::WRENCH);
