@@ -215,8 +215,8 @@ pub struct LoadModel {
     table: CoefficientTable,
     mass: WingMass,
     rho_fluid: f64,
-    /// Per element: radius, ½ρcΔr, −c(f − 0.05), −0.82c/π (centre-of-pressure arms).
-    cop: Vec<[f64; 4]>,
+    /// Centre-of-pressure sums `Σ ½ρcΔr·r²·c(f − 0.05)` and `Σ ½ρcΔr·r²·(−0.82c/π)`.
+    cop: [f64; 2],
     /// Added-mass sums in the wing frame: Σk r, Σk x, Σk r², Σk r x, Σk x², couple.
     am: [f64; 6],
     /// Wagner: r₂ (m) and mean chord c̄ (m).
@@ -237,6 +237,16 @@ struct WagnerState {
     prev: [f64; 6],
     y1: [f64; 6],
     y2: [f64; 6],
+}
+
+/// `e^{−x}` for `x ≥ 0`; a 5th-order series below 0.01 (error < 2·10⁻¹⁵), `exp` above.
+#[inline]
+fn exp_neg(x: f64) -> f64 {
+    if x < 0.01 {
+        1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0 - x / 120.0))))
+    } else {
+        (-x).exp()
+    }
 }
 
 /// Fast `atan(q)` for `q ∈ [0, 1]` (absolute error < 2·10⁻⁶ rad).
@@ -267,17 +277,12 @@ impl LoadModel {
         };
         let f = cfg.wing.pitch_axis_from_leading_edge;
         let mass = WingMass::plate(&elements, cfg.wing.thickness_m, cfg.wing.density_kg_m3, f);
-        let cop = elements
-            .iter()
-            .map(|e| {
-                [
-                    e.radius_m,
-                    0.5 * rho * e.chord_m * e.width_m,
-                    -e.chord_m * (f - 0.05),
-                    -e.chord_m * 0.82 / std::f64::consts::PI,
-                ]
-            })
-            .collect();
+        let mut cop = [0.0; 2];
+        for e in &elements {
+            let k = 0.5 * rho * e.chord_m * e.width_m * e.radius_m * e.radius_m;
+            cop[0] += k * e.chord_m * (f - 0.05);
+            cop[1] += k * (-e.chord_m * 0.82 / std::f64::consts::PI);
+        }
         let mut am = [0.0; 6];
         for e in &elements {
             let k = -0.25 * std::f64::consts::PI * rho * e.chord_m * e.chord_m * e.width_m;
@@ -396,7 +401,7 @@ impl LoadModel {
                     let st = self.lag.get_mut(wing);
                     let v = pose.angular_velocity.cross(&(pose.span_axis() * self.r2_m));
                     let ds = 2.0 * v.norm() / self.mean_chord_m * dt_s;
-                    let (e1, e2) = ((-WAGNER_B[0] * ds).exp(), (-WAGNER_B[1] * ds).exp());
+                    let (e1, e2) = (exp_neg(WAGNER_B[0] * ds), exp_neg(WAGNER_B[1] * ds));
                     let target = [fw.x, fw.y, fw.z, mw.x, mw.y, mw.z];
                     let mut out = [0.0; 6];
                     for i in 0..6 {
@@ -458,35 +463,34 @@ impl LoadModel {
     }
 
     /// Extra pitching moment (wing `y`) of the moving centre of pressure (N·m).
+    ///
+    /// The rig's body is stationary, so every element's chord-plane velocity is `r·b` with
+    /// `b = ω × y_w`: the angle of attack, `C_L` and `C_D` are the same for all elements and the
+    /// element normal force is `½ρcΔr·r²·G` with
+    /// `G = |b|(|b_x| sgn(−b_z) C_L − C_D b_z)` (the QS formula). The sum over elements then
+    /// reduces to two precomputed planform sums.
     fn cop_moment(&self, pose: &WingPose) -> f64 {
         let xw = pose.chord_axis();
         let zw = pose.normal_axis();
         let b = pose.angular_velocity.cross(&pose.span_axis());
         let (bx, bz) = (b.dot(&xw), b.dot(&zw));
-        let mut m = 0.0;
-        for e in &self.cop {
-            let (ux, uz) = (e[0] * bx, e[0] * bz);
-            let ax = ux.abs();
-            let az = uz.abs();
-            let big = ax.max(az);
-            if big == 0.0 {
-                continue;
-            }
-            let (cl, cd) = self.table.from_velocity(ux, uz);
-            let u = (ux * ux + uz * uz).sqrt();
-            // Normal component of the element's translational force (the QS formula).
-            let fz = e[1] * u * (ax.copysign(-uz) * cl - cd * uz);
-            let q = ax.min(az) / big;
-            let at = atan01(q);
-            let alpha = if az > ax {
-                std::f64::consts::FRAC_PI_2 - at
-            } else {
-                at
-            };
-            // x_cp − axis = c(f − x̂_cp) with x̂_cp = 0.82 α̂/π + 0.05; moment −x·F_z.
-            m += (e[2] + e[3] * alpha) * -fz;
+        let ax = bx.abs();
+        let az = bz.abs();
+        let big = ax.max(az);
+        if big == 0.0 {
+            return 0.0;
         }
-        m
+        let (cl, cd) = self.table.from_velocity(bx, bz);
+        let u = (bx * bx + bz * bz).sqrt();
+        let g = u * (ax.copysign(-bz) * cl - cd * bz);
+        let at = atan01(ax.min(az) / big);
+        let alpha = if az > ax {
+            std::f64::consts::FRAC_PI_2 - at
+        } else {
+            at
+        };
+        // Σ −(x_cp − axis)·F_z, x_cp − axis = c(f − x̂_cp), x̂_cp = 0.82 α̂/π + 0.05.
+        -g * (self.cop[0] + self.cop[1] * alpha)
     }
 }
 
@@ -496,10 +500,48 @@ mod tests {
     use approx::assert_relative_eq;
 
     #[test]
+    fn exp_series() {
+        for i in 0..=200 {
+            let x = i as f64 * 1e-4;
+            assert!((exp_neg(x) - (-x).exp()).abs() < 4e-15);
+        }
+    }
+
+    #[test]
     fn atan_approximation() {
         for i in 0..=1000 {
             let q = i as f64 / 1000.0;
             assert!((atan01(q) - q.atan()).abs() < 2e-6);
+        }
+    }
+
+    #[test]
+    fn centre_of_pressure_moment_matches_element_sum() {
+        use kinematics::frames::wing_pose;
+        use kinematics::wingbeat::Wingbeat;
+        let cfg = RigConfig::default();
+        let model = LoadModel::new(&cfg).unwrap();
+        let qs = QsModel::new(LoadModel::qs_config(&cfg)).unwrap();
+        let mut wb = Wingbeat::sinusoidal(1.0, 0.5);
+        wb.frequency_hz = 0.26;
+        let f = cfg.wing.pitch_axis_from_leading_edge;
+        for k in 0..40 {
+            let t = 0.1 + k as f64 * 0.09;
+            for w in Wing::BOTH {
+                let s = wb.wing_state(w, t);
+                let pose = wing_pose(w, &s);
+                let zw = pose.normal_axis();
+                let mut brute = 0.0;
+                qs.for_each_element(w, &s, &BodyMotion::STATIONARY, |e| {
+                    let xcp = 0.82 * e.alpha_acute_rad / std::f64::consts::PI + 0.05;
+                    brute -= e.element.chord_m * (f - xcp) * e.force_translational_n.dot(&zw);
+                });
+                let fast = model.cop_moment(&pose);
+                assert!(
+                    (fast - brute).abs() <= 1e-4 * brute.abs().max(1e-6),
+                    "{fast} vs {brute}"
+                );
+            }
         }
     }
 

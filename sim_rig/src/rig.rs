@@ -93,6 +93,8 @@ pub struct Rig {
     /// External torque on each wing about its +φ axis at the last step (N·m).
     stroke_torque: PerWing<f64>,
     lost_applied: Vec<bool>,
+    /// Wing poses at the end of the last step.
+    last_pose: PerWing<kinematics::frames::WingPose>,
 }
 
 fn servo_index(j: ServoJoint) -> usize {
@@ -148,6 +150,7 @@ impl Rig {
             t_s: 0.0,
             ideal_prev: None,
             stroke_torque: PerWing::default(),
+            last_pose: PerWing::from_fn(|w| wing_pose(w, &WingState::default())),
         })
     }
 
@@ -170,6 +173,7 @@ impl Rig {
             let sv = self.servos.get_mut(w);
             sv[0].set_rest(p.deviation);
             sv[1].set_rest(p.rotation);
+            *self.last_pose.get_mut(w) = wing_pose(w, &self.joint_state(w));
         }
         let a = PerWing::from_fn(|w| self.map.angles_of(w, cmd.wings.get(w)));
         self.ideal_prev = Some(PerWing::from_fn(|w| {
@@ -254,8 +258,8 @@ impl Rig {
             let max_sub = self.cfg.actuators.max_substep_s;
             PerWing::from_fn(|w| {
                 let c = cmd.wings.get(w);
-                // Stroke-axis inertia at the current pose.
-                let pose0 = wing_pose(w, &self.joint_state(w));
+                // Stroke-axis inertia at the pose of the last step.
+                let pose0 = *self.last_pose.get(w);
                 let j_axis = if self.cfg.truth.wing_inertia {
                     self.loads.stroke_axis_inertia(&pose0)
                 } else {
@@ -340,6 +344,7 @@ impl Rig {
         for w in Wing::BOTH {
             let s = actual.get(w);
             let pose = wing_pose(w, s);
+            *self.last_pose.get_mut(w) = pose;
             let p = self.loads.wing_parts(w, s, &pose, dt_s);
             // External torque about the wing's +φ axis (about its joint), for the stepper. The
             // added mass enters the stepper as inertia instead (stroke_axis_added_inertia):

@@ -91,6 +91,8 @@ pub struct Servo {
     next_frame_s: f64,
     /// Whether the latched pulse is outside the calibration table.
     outside_cal: bool,
+    /// Transition of the last sub-step length `(h, Φ(h))`.
+    cached: Option<(f64, Transition)>,
 }
 
 impl Servo {
@@ -111,6 +113,7 @@ impl Servo {
             acc: 0.0,
             reference,
             next_frame_s: 0.0,
+            cached: None,
         }
     }
 
@@ -193,7 +196,14 @@ impl Servo {
         }
         let n = (dt_s / max_substep_s).ceil().max(1.0) as usize;
         let h = dt_s / n as f64;
-        let phi = Transition::new(self.omega_n, self.cfg.damping_ratio, h);
+        let phi = match self.cached {
+            Some((hc, t)) if hc == h => t,
+            _ => {
+                let t = Transition::new(self.omega_n, self.cfg.damping_ratio, h);
+                self.cached = Some((h, t));
+                t
+            }
+        };
         let mut t = t_s;
         for _ in 0..n {
             // Latch the pulse at every frame boundary inside this sub-step's start.
@@ -247,7 +257,7 @@ impl Servo {
 }
 
 /// Exact transition of `ë = −ωₙ²e − 2ζωₙė` over a time `h`.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Transition {
     m: [[f64; 2]; 2],
 }

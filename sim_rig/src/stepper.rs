@@ -13,6 +13,7 @@
 //! with `J = J_drive + J_wing/G²`. `J_drive = T_hold/α_max` follows from the configured no-load
 //! acceleration limit `α_max` (`max_accel_steps_s2`·δ), `b = 2ζ·√(J·p·T_hold)` from the damping
 //! ratio, and the pull-out torque falls linearly to zero at the maximum step rate `f_max`. A rotor
+//! The rotor is integrated semi-implicitly (symplectic Euler) with `ωₙh ≤ 0.1`. A rotor
 //! that falls behind (or ahead of) the field by more than half an electrical period slips to the
 //! next equilibrium: it has lost `steps_per_rev/p` microsteps (4 full steps). Lost steps are
 //! counted from the electrical lag, `round(p(θ_c − θ)/2π)·steps_per_rev/p`, and the wing keeps the
@@ -210,9 +211,9 @@ impl Stepper {
         let torque = k_max * (1.0 - rate / cfg.max_step_rate_hz).max(0.0);
         // Load torque seen by the rotor (motor side), in the sense of +θ.
         let tau_load_m = self.direction * load_torque / g;
-        // Stability of the explicit sub-steps: ωₙh ≤ 0.05.
+        // Accuracy of the semi-implicit sub-steps: ωₙh ≤ 0.1.
         let omega_n = (p * k_max / j).sqrt();
-        let hmax = max_substep_s.min(0.05 / omega_n);
+        let hmax = max_substep_s.min(0.1 / omega_n);
         let n = (dt_s / hmax).ceil().max(1.0) as usize;
         let h = dt_s / n as f64;
         // Field positions (motor rad) at the start and end of the step.
