@@ -688,6 +688,27 @@ pub fn stream<T: Transport>(
     Ok(report)
 }
 
+/// [`stream`] on the chosen transport, as a node named `/robofly/controller`.
+pub fn stream_on(
+    kind: crate::transport::TransportKind,
+    net: crate::transport::ros2::NetworkConfig,
+    plan: &[PlannedPoint],
+    map: &dyn MotorMap,
+    cfg: &StreamConfig,
+    bag: &mut BagWriter,
+) -> Result<StreamReport, StreamError> {
+    match kind {
+        crate::transport::TransportKind::Ros2 => {
+            let mut t = crate::transport::ros2::Ros2Transport::create("controller", net)?;
+            stream(&mut t, plan, map, cfg, bag)
+        }
+        crate::transport::TransportKind::Iceoryx2 => {
+            let mut t = crate::transport::iox::IoxTransport::create("robofly_controller")?;
+            stream(&mut t, plan, map, cfg, bag)
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -183,6 +183,9 @@ pub enum RigError {
     /// The transport failed.
     #[error(transparent)]
     Transport(#[from] TransportError),
+    /// The simulated rig could not be built from its configuration.
+    #[error("simulated rig: {0}")]
+    Sim(#[from] sim_rig::rig::RigError),
     /// A configuration value is out of range.
     #[error("rig node config: {key} = {value} is invalid: {reason}")]
     Config {
@@ -810,6 +813,30 @@ fn diagnostics(
                 kv("last_fault", last_fault.into()),
             ],
         }],
+    }
+}
+
+/// Run the simulated rig (`sim_rig` with `rig`, noise seed `seed`) as a node named
+/// `/robofly/rig` on the chosen transport until `stop` is set (or `cfg.max_time_s`).
+/// For ROS 2, `net` gives the domain and localhost-only mode.
+pub fn run_rig_sim(
+    kind: crate::transport::TransportKind,
+    net: crate::transport::ros2::NetworkConfig,
+    cfg: &RigNodeConfig,
+    rig: sim_rig::config::RigConfig,
+    seed: u64,
+    stop: Arc<AtomicBool>,
+) -> Result<RigReport, RigError> {
+    let mut backend = crate::sim_backend::SimRigBackend::new(rig, seed)?;
+    match kind {
+        crate::transport::TransportKind::Ros2 => {
+            let mut t = crate::transport::ros2::Ros2Transport::create("rig", net)?;
+            run_rig(&mut t, &mut backend, cfg, stop)
+        }
+        crate::transport::TransportKind::Iceoryx2 => {
+            let mut t = crate::transport::iox::IoxTransport::create("robofly_rig")?;
+            run_rig(&mut t, &mut backend, cfg, stop)
+        }
     }
 }
 

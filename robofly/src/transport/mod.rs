@@ -14,6 +14,15 @@ pub mod ros2;
 use crate::wire::{self, RosMessage};
 use std::time::{Duration, Instant};
 
+/// Which middleware a node uses (config/CLI choice).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TransportKind {
+    /// ROS 2 over DDS (default).
+    Ros2,
+    /// iceoryx2 shared memory, same host only.
+    Iceoryx2,
+}
+
 /// Delivery guarantee.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Reliability {
