@@ -258,7 +258,7 @@ impl Default for ActuatorConfig {
             },
             deviation_servo: ServoConfig::default(),
             rotation_servo: ServoConfig::default(),
-            max_substep_s: 2.5e-4,
+            max_substep_s: 5e-4,
         }
     }
 }
