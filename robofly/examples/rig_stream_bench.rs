@@ -2,7 +2,7 @@
 //! rig node (both in this process, separate participants) and records everything.
 //!
 //! ```text
-//! cargo run --release -p robofly --example rig_stream_bench -- <ros2|iceoryx2> <realtime|lockstep> <seconds>
+//! cargo run --release -p robofly --example rig_stream_bench -- <ros2|iceoryx2> <realtime|lockstep> <seconds> [lookahead_s]
 //! ```
 //! Prints look-ahead underruns, setpoint-to-rig latency percentiles (chunk publication →
 //! arrival at the rig, UNIX wall clock, same host), rig loop jitter percentiles (lateness of
@@ -32,6 +32,7 @@ fn run<T: Transport + 'static>(
     make: impl Fn(&str) -> T + Send + Sync + 'static,
     mode: ClockMode,
     seconds: f64,
+    lookahead_s: f64,
 ) {
     let make = Arc::new(make);
     let stop = Arc::new(AtomicBool::new(false));
@@ -51,6 +52,7 @@ fn run<T: Transport + 'static>(
     let mut bag = BagWriter::create(&tmp).expect("bag");
     let cfg = StreamConfig {
         duration_s: seconds,
+        lookahead_s,
         ..Default::default()
     };
     let map = LinearMotorMap::default();
@@ -80,7 +82,7 @@ fn run<T: Transport + 'static>(
         .map(|m| m.len())
         .unwrap_or(0);
     println!("transport            {}", t.name());
-    println!("mode                 {mode:?}");
+    println!("mode                 {mode:?}, look-ahead {lookahead_s} s");
     println!(
         "maneuver             {seconds} s, {} setpoints at 1 kHz",
         plan.len()
@@ -128,8 +130,10 @@ fn run<T: Transport + 'static>(
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    if args.len() != 4 {
-        eprintln!("usage: rig_stream_bench <ros2|iceoryx2> <realtime|lockstep> <seconds>");
+    if !(4..=5).contains(&args.len()) {
+        eprintln!(
+            "usage: rig_stream_bench <ros2|iceoryx2> <realtime|lockstep> <seconds> [lookahead_s]"
+        );
         std::process::exit(2);
     }
     let mode = match args[2].as_str() {
@@ -141,6 +145,7 @@ fn main() {
         }
     };
     let seconds: f64 = args[3].parse().expect("seconds");
+    let lookahead_s: f64 = args.get(4).map_or(0.2, |a| a.parse().expect("lookahead_s"));
     match args[1].as_str() {
         "ros2" => {
             robofly::netns::reexec_isolated().expect("private network namespace");
@@ -152,12 +157,14 @@ fn main() {
                 move |n| Ros2Transport::create(n, net).expect("ros2"),
                 mode,
                 seconds,
+                lookahead_s,
             );
         }
         "iceoryx2" => run(
             |n| IoxTransport::create(n).expect("iceoryx2"),
             mode,
             seconds,
+            lookahead_s,
         ),
         t => {
             eprintln!("unknown transport {t}");
