@@ -7,11 +7,13 @@
 //! Prints look-ahead underruns, setpoint-to-rig latency percentiles (chunk publication →
 //! arrival at the rig, UNIX wall clock, same host), rig loop jitter percentiles (lateness of
 //! each 1 ms step behind its schedule), and in lock-step mode simulated seconds per wall
-//! second. ROS 2 runs re-execute themselves in a private network namespace with only `lo`.
+//! second. `ROBOFLY_BENCH_BACKEND=sim` puts the `sim_rig` simulator behind the rig node
+//! (default: the tracking backend, which measures the interface alone). ROS 2 runs re-execute themselves in a private network namespace with only `lo`.
 
 use robofly::controller::{self, LinearMotorMap, SafetyLimits, SineTrajectory, StreamConfig};
 use robofly::record::BagWriter;
 use robofly::rig_node::{self, ClockMode, RigNodeConfig, TrackingBackend};
+use robofly::sim_backend::SimRigBackend;
 use robofly::transport::Transport;
 use robofly::transport::iox::IoxTransport;
 use robofly::transport::ros2::{NetworkConfig, Ros2Transport};
@@ -45,7 +47,13 @@ fn run<T: Transport + 'static>(
             keep_samples: true,
             ..Default::default()
         };
-        rig_node::run_rig(&mut t, &mut TrackingBackend::default(), &cfg, stop_rig).expect("rig")
+        if std::env::var("ROBOFLY_BENCH_BACKEND").as_deref() == Ok("sim") {
+            let mut sim =
+                SimRigBackend::new(sim_rig::config::RigConfig::default(), 1).expect("sim");
+            rig_node::run_rig(&mut t, &mut sim, &cfg, stop_rig).expect("rig")
+        } else {
+            rig_node::run_rig(&mut t, &mut TrackingBackend::default(), &cfg, stop_rig).expect("rig")
+        }
     });
     let tmp = std::env::temp_dir().join(format!("robofly_bench_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
@@ -82,6 +90,10 @@ fn run<T: Transport + 'static>(
         .map(|m| m.len())
         .unwrap_or(0);
     println!("transport            {}", t.name());
+    println!(
+        "rig backend          {}",
+        std::env::var("ROBOFLY_BENCH_BACKEND").unwrap_or_else(|_| "tracking".into())
+    );
     println!("mode                 {mode:?}, look-ahead {lookahead_s} s");
     println!(
         "maneuver             {seconds} s, {} setpoints at 1 kHz",
