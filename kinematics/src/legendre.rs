@@ -152,9 +152,9 @@ mod tests {
         for i in 0..n_pts {
             let x = -1.0 + (i as f64 + 0.5) * 2.0 / n_pts as f64;
             let b = basis_with_derivatives(order, 0, x);
-            for m in 0..=order {
-                for n in 0..=order {
-                    gram[m][n] += b[0][m] * b[0][n] * 2.0 / n_pts as f64;
+            for (m, row) in gram.iter_mut().enumerate() {
+                for (n, g) in row.iter_mut().enumerate() {
+                    *g += b[0][m] * b[0][n] * 2.0 / n_pts as f64;
                 }
             }
         }

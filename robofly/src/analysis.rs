@@ -1,0 +1,502 @@
+//! Analysis of a maneuver sweep: measured loads, scaled back to the fly, against the
+//! quasi-steady prediction and the maneuver's target, per maneuver and step.
+//!
+//! For each condition the sensor samples of whole wingbeats `discard..wingbeats` (the seed
+//! §10.1 runs 7 wingbeats and drops the first 3) are averaged, transformed from the sensor
+//! frame to the stroke-plane frame about the midpoint of the wing joints, and the average of
+//! the global (unmodified) wingbeat is subtracted. Wing inertia averages out over whole
+//! periodic wingbeats; gravity and buoyancy of the wings largely cancel in the difference
+//! (what is left of them is part of the measurement, as on the real rig). The difference is
+//! converted to the fly with the quasi-steady force and moment ratios at the run's *actual*
+//! robot frequency ([`scaling::ScalingPair::force_ratio_at`]) and made non-dimensional as the
+//! seed's §9.1 does ([`kinematics::nondim`]).
+
+use std::fmt::Write as _;
+
+use kinematics::maneuver::{Axis, Maneuver};
+use kinematics::nondim::NondimScales;
+use kinematics::quasi_steady::Loads;
+use nalgebra::{Matrix3, Vector3};
+use serde::Serialize;
+use thiserror::Error;
+
+/// Index of an axis in `[Fx, Fy, Fz, Mx, My, Mz]`.
+pub fn axis_index(a: Axis) -> usize {
+    match a {
+        Axis::ForceX => 0,
+        Axis::ForceY => 1,
+        Axis::ForceZ => 2,
+        Axis::MomentX => 3,
+        Axis::MomentY => 4,
+        Axis::MomentZ => 5,
+    }
+}
+
+/// Labels of the six components.
+pub const AXES: [&str; 6] = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
+
+/// Errors of the analysis.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum AnalysisError {
+    /// Sensor samples are missing inside an averaging window.
+    #[error(
+        "condition `{condition}`: {missing} of {expected} sensor samples missing in the averaging window {from_s:.3}–{to_s:.3} s (rig time)"
+    )]
+    Gap {
+        /// Condition name.
+        condition: String,
+        /// Samples expected at the sensor rate.
+        expected: usize,
+        /// Samples not found.
+        missing: usize,
+        /// Window start (s).
+        from_s: f64,
+        /// Window end (s).
+        to_s: f64,
+    },
+    /// The sweep has no baseline (global wingbeat) condition.
+    #[error("the sweep has no baseline condition (the global wingbeat), needed for ΔF*, ΔM*")]
+    NoBaseline,
+}
+
+/// Sensor-frame → stroke-plane-frame transformation of a wrench, moments about the midpoint
+/// of the wing joints (the rig origin).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorToStroke {
+    /// Sensor axes in rig coordinates (columns).
+    pub sensor_axes: Matrix3<f64>,
+    /// Sensor origin in rig coordinates (m).
+    pub sensor_origin_m: Vector3<f64>,
+    /// Rig → stroke-plane rotation.
+    pub rig_to_stroke: Matrix3<f64>,
+}
+
+impl SensorToStroke {
+    /// From the simulated rig's geometry (the real rig's is configured the same way).
+    pub fn from_geometry(g: &sim_rig::loads::RigGeometry) -> Self {
+        SensorToStroke {
+            sensor_axes: g.sensor_axes,
+            sensor_origin_m: g.sensor_origin,
+            rig_to_stroke: g.stroke_to_rig.transpose(),
+        }
+    }
+
+    /// `[Fx, Fy, Fz, Mx, My, Mz]` measured by the sensor (its axes, about its origin) → the
+    /// load the wings exert, stroke-plane axes, about the rig origin.
+    pub fn apply(&self, w: &[f64; 6]) -> Loads {
+        let f_rig = self.sensor_axes * Vector3::new(w[0], w[1], w[2]);
+        let m_rig =
+            self.sensor_axes * Vector3::new(w[3], w[4], w[5]) + self.sensor_origin_m.cross(&f_rig);
+        Loads {
+            force_n: self.rig_to_stroke * f_rig,
+            moment_nm: self.rig_to_stroke * m_rig,
+        }
+    }
+}
+
+/// Mean of the samples with `from_ns ≤ t < to_ns`; every sample on the `dt_ns` grid must be
+/// present (a missing one is an error, never silently skipped).
+pub fn window_mean(
+    condition: &str,
+    samples: &[(i64, [f64; 6])],
+    from_ns: i64,
+    to_ns: i64,
+    dt_ns: i64,
+) -> Result<[f64; 6], AnalysisError> {
+    let lo = samples.partition_point(|s| s.0 < from_ns);
+    let hi = samples.partition_point(|s| s.0 < to_ns);
+    let expected = ((to_ns - from_ns) as f64 / dt_ns as f64).round().max(0.0) as usize;
+    let found = hi - lo;
+    if found < expected || expected == 0 {
+        return Err(AnalysisError::Gap {
+            condition: condition.into(),
+            expected,
+            missing: expected.saturating_sub(found),
+            from_s: from_ns as f64 * 1e-9,
+            to_s: to_ns as f64 * 1e-9,
+        });
+    }
+    let mut acc = [0.0; 6];
+    for (_, w) in &samples[lo..hi] {
+        for k in 0..6 {
+            acc[k] += w[k];
+        }
+    }
+    Ok(acc.map(|v| v / found as f64))
+}
+
+/// One analysed condition of a sweep.
+#[derive(Debug, Clone, Serialize)]
+pub struct ConditionResult {
+    /// Condition name (`global`, `fz_up@0.50`, …).
+    pub name: String,
+    /// The maneuver (None for the baseline).
+    pub maneuver: Option<String>,
+    /// Axis index of the maneuver (0–5), if any.
+    pub axis: Option<usize>,
+    /// Fraction of the maneuver's maximum requested.
+    pub fraction: f64,
+    /// Target F*/M* on the axis after rig-limit reduction (seed units, §9.1).
+    pub target: f64,
+    /// Scale applied to the deviation by the rig-limit check (1 = as requested).
+    pub applied_scale: f64,
+    /// Mean measured robot load, stroke-plane frame, about the joint midpoint (N, N·m).
+    pub robot_mean: [f64; 6],
+    /// Measured ΔF*, ΔM* relative to the baseline, at fly scale (seed units).
+    pub measured_star: [f64; 6],
+    /// Quasi-steady ΔF*, ΔM* of the same wingbeat at fly scale (seed units).
+    pub predicted_star: [f64; 6],
+}
+
+/// Per-condition inputs to [`analyse`].
+#[derive(Debug, Clone)]
+pub struct ConditionInput {
+    /// Condition name.
+    pub name: String,
+    /// The maneuver (None for the baseline).
+    pub maneuver: Option<Maneuver>,
+    /// Fraction of the maximum requested.
+    pub fraction: f64,
+    /// Target on the axis after limit scaling (seed units).
+    pub target: f64,
+    /// Applied deviation scale.
+    pub applied_scale: f64,
+    /// Mean measured sensor wrench over the kept wingbeats (sensor frame, N, N·m).
+    pub sensor_mean: [f64; 6],
+    /// Quasi-steady wingbeat-average load of the wingbeat at fly scale (stroke-plane frame).
+    pub predicted_fly: Loads,
+}
+
+/// Turn measured means into results: frame change, baseline subtraction, scaling to the fly
+/// with `force_ratio`/`moment_ratio` (robot/fly at the run's frequency), non-dimensionalisation.
+pub fn analyse(
+    inputs: &[ConditionInput],
+    frame: &SensorToStroke,
+    force_ratio: f64,
+    moment_ratio: f64,
+    scales: &NondimScales,
+) -> Result<Vec<ConditionResult>, AnalysisError> {
+    let base = inputs
+        .iter()
+        .find(|c| c.maneuver.is_none())
+        .ok_or(AnalysisError::NoBaseline)?;
+    let base_robot = frame.apply(&base.sensor_mean);
+    let base_pred = base.predicted_fly;
+    Ok(inputs
+        .iter()
+        .map(|c| {
+            let robot = frame.apply(&c.sensor_mean);
+            let d = robot - base_robot;
+            let fly = Loads {
+                force_n: d.force_n / force_ratio,
+                moment_nm: d.moment_nm / moment_ratio,
+            };
+            ConditionResult {
+                name: c.name.clone(),
+                maneuver: c.maneuver.map(|m| m.name().to_string()),
+                axis: c.maneuver.map(|m| axis_index(m.axis())),
+                fraction: c.fraction,
+                target: c.target,
+                applied_scale: c.applied_scale,
+                robot_mean: robot.to_array(),
+                measured_star: scales.star6(&fly),
+                predicted_star: scales.star6(&(c.predicted_fly - base_pred)),
+            }
+        })
+        .collect())
+}
+
+/// The report as Markdown: one table per maneuver, one row per step.
+pub fn render_markdown(results: &[ConditionResult], header: &[String]) -> String {
+    let mut s = String::from("# Maneuver sweep report\n\n");
+    for line in header {
+        let _ = writeln!(s, "- {line}");
+    }
+    let _ = writeln!(
+        s,
+        "\nΔF*, ΔM* in the seed's units (§9.1), stroke-plane frame, relative to the global wingbeat. \
+         `meas` = measured on the rig and scaled to the fly, `QS` = quasi-steady prediction of the \
+         same wingbeat at fly scale. The maneuver's own axis is in bold.\n"
+    );
+    let mut names: Vec<&str> = results
+        .iter()
+        .filter_map(|r| r.maneuver.as_deref())
+        .collect();
+    names.dedup();
+    for name in names {
+        let rows: Vec<&ConditionResult> = results
+            .iter()
+            .filter(|r| r.maneuver.as_deref() == Some(name))
+            .collect();
+        let _ = writeln!(s, "## {name}\n");
+        let _ = writeln!(
+            s,
+            "| × max | scale | target | axis meas | axis QS | meas/target | QS/target | off-axis meas (Fx Fy Fz Mx My Mz) |"
+        );
+        let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---|");
+        for r in rows {
+            let Some(ax) = r.axis else { continue };
+            let off: Vec<String> = (0..6)
+                .map(|k| {
+                    if k == ax {
+                        format!("**{:.2e}**", r.measured_star[k])
+                    } else {
+                        format!("{:.2e}", r.measured_star[k])
+                    }
+                })
+                .collect();
+            let _ = writeln!(
+                s,
+                "| {:.2} | {:.3} | {:.3e} | {:.3e} | {:.3e} | {:.2} | {:.2} | {} |",
+                r.fraction,
+                r.applied_scale,
+                r.target,
+                r.measured_star[ax],
+                r.predicted_star[ax],
+                r.measured_star[ax] / r.target,
+                r.predicted_star[ax] / r.target,
+                off.join(" ")
+            );
+        }
+        let _ = writeln!(s);
+    }
+    s
+}
+
+/// The results as CSV, one row per condition.
+pub fn render_csv(results: &[ConditionResult]) -> String {
+    let mut s = String::from("condition,maneuver,fraction,applied_scale,target");
+    for p in ["robot", "meas", "qs"] {
+        for a in AXES {
+            let _ = write!(s, ",{p}_{a}");
+        }
+    }
+    s.push('\n');
+    for r in results {
+        let _ = write!(
+            s,
+            "{},{},{},{},{:e}",
+            r.name,
+            r.maneuver.as_deref().unwrap_or(""),
+            r.fraction,
+            r.applied_scale,
+            r.target
+        );
+        for v in r
+            .robot_mean
+            .iter()
+            .chain(&r.measured_star)
+            .chain(&r.predicted_star)
+        {
+            let _ = write!(s, ",{v:e}");
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// An SVG plot of one maneuver: measured and QS ΔF* (or ΔM*) on the maneuver's axis against
+/// the target, with the line `y = x`.
+pub fn render_svg(maneuver: &str, results: &[ConditionResult]) -> String {
+    let rows: Vec<&ConditionResult> = results
+        .iter()
+        .filter(|r| r.maneuver.as_deref() == Some(maneuver))
+        .collect();
+    let Some(ax) = rows.first().and_then(|r| r.axis) else {
+        return String::new();
+    };
+    let pts = |f: &dyn Fn(&ConditionResult) -> f64| {
+        rows.iter().map(|r| (r.target, f(r))).collect::<Vec<_>>()
+    };
+    let meas = pts(&|r| r.measured_star[ax]);
+    let qs = pts(&|r| r.predicted_star[ax]);
+    let mut lo = 0.0f64;
+    let mut hi = 0.0f64;
+    for (x, y) in meas.iter().chain(&qs) {
+        for v in [*x, *y] {
+            if v.is_finite() {
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        }
+    }
+    if hi - lo <= 0.0 {
+        hi = lo + 1.0;
+    }
+    let pad = 0.08 * (hi - lo);
+    let (lo, hi) = (lo - pad, hi + pad);
+    let (w, h, m) = (520.0, 420.0, 60.0);
+    let sx = |x: f64| m + (x - lo) / (hi - lo) * (w - 1.5 * m);
+    let sy = |y: f64| h - m - (y - lo) / (hi - lo) * (h - 1.5 * m);
+    let quantity = if ax < 3 { "F*" } else { "M*" };
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">"#
+    );
+    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    let _ = writeln!(
+        s,
+        r#"<text x="{}" y="20" text-anchor="middle" font-size="14">{maneuver}: Δ{} on {} (seed units)</text>"#,
+        w / 2.0,
+        quantity,
+        AXES[ax]
+    );
+    let _ = writeln!(
+        s,
+        r#"<rect x="{m}" y="{}" width="{}" height="{}" fill="none" stroke="black"/>"#,
+        m / 2.0,
+        w - 1.5 * m,
+        h - 1.5 * m
+    );
+    let _ = writeln!(
+        s,
+        r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="gray" stroke-dasharray="4 3"/>"#,
+        sx(lo),
+        sy(lo),
+        sx(hi),
+        sy(hi)
+    );
+    for k in 0..=4 {
+        let v = lo + (hi - lo) * k as f64 / 4.0;
+        let _ = writeln!(
+            s,
+            r#"<text x="{}" y="{}" text-anchor="middle">{v:.2e}</text>"#,
+            sx(v),
+            h - m + 16.0
+        );
+        let _ = writeln!(
+            s,
+            r#"<text x="{}" y="{}" text-anchor="end">{v:.2e}</text>"#,
+            m - 4.0,
+            sy(v) + 4.0
+        );
+    }
+    let _ = writeln!(
+        s,
+        r#"<text x="{}" y="{}" text-anchor="middle">target {quantity}</text>"#,
+        w / 2.0,
+        h - 12.0
+    );
+    for (series, color, label, dy) in [
+        (&meas, "#c0392b", "measured (rig → fly)", 0.0),
+        (&qs, "#2471a3", "quasi-steady", 16.0),
+    ] {
+        let path: Vec<String> = series
+            .iter()
+            .map(|(x, y)| format!("{:.1},{:.1}", sx(*x), sy(*y)))
+            .collect();
+        let _ = writeln!(
+            s,
+            r#"<polyline points="{}" fill="none" stroke="{color}"/>"#,
+            path.join(" ")
+        );
+        for (x, y) in series.iter() {
+            let _ = writeln!(
+                s,
+                r#"<circle cx="{:.1}" cy="{:.1}" r="3" fill="{color}"/>"#,
+                sx(*x),
+                sy(*y)
+            );
+        }
+        let _ = writeln!(
+            s,
+            r#"<text x="{}" y="{}" fill="{color}">● {label}</text>"#,
+            m + 8.0,
+            m / 2.0 + 16.0 + dy
+        );
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame() -> SensorToStroke {
+        let g = sim_rig::loads::RigGeometry::new(&sim_rig::config::RigConfig::default());
+        SensorToStroke::from_geometry(&g)
+    }
+
+    #[test]
+    fn frame_change_inverts_the_rigs_own_transform() {
+        let g = sim_rig::loads::RigGeometry::new(&sim_rig::config::RigConfig::default());
+        let w = sim_rig::loads::Wrench {
+            force: Vector3::new(0.3, -1.2, 2.0),
+            moment: Vector3::new(0.05, 0.4, -0.2),
+        };
+        let s = g.to_sensor(&g.stroke_to_rig(&w));
+        let back = frame().apply(&[
+            s.force.x, s.force.y, s.force.z, s.moment.x, s.moment.y, s.moment.z,
+        ]);
+        assert!((back.force_n - w.force).norm() < 1e-12);
+        assert!((back.moment_nm - w.moment).norm() < 1e-12);
+    }
+
+    #[test]
+    fn window_mean_refuses_gaps() {
+        let samples: Vec<(i64, [f64; 6])> = (0..10)
+            .filter(|k| *k != 4)
+            .map(|k| (k * 1000, [k as f64; 6]))
+            .collect();
+        let e = window_mean("c", &samples, 0, 10_000, 1000).expect_err("gap");
+        assert!(
+            matches!(
+                e,
+                AnalysisError::Gap {
+                    missing: 1,
+                    expected: 10,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let m = window_mean("c", &samples, 5000, 10_000, 1000).expect("no gap");
+        assert!((m[0] - 7.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn analysis_scales_and_subtracts_the_baseline() {
+        let f = frame();
+        let scales = NondimScales::fly(189.0);
+        let mk = |name: &str, m: Option<Maneuver>, fz: f64| ConditionInput {
+            name: name.into(),
+            maneuver: m,
+            fraction: 0.5,
+            target: -1e-4,
+            applied_scale: 1.0,
+            sensor_mean: {
+                // A pure stroke-plane Fz, as the sensor sees it.
+                let g = sim_rig::loads::RigGeometry::new(&sim_rig::config::RigConfig::default());
+                let w = sim_rig::loads::Wrench {
+                    force: Vector3::new(0.0, 0.0, fz),
+                    moment: Vector3::zeros(),
+                };
+                let s = g.to_sensor(&g.stroke_to_rig(&w));
+                [
+                    s.force.x, s.force.y, s.force.z, s.moment.x, s.moment.y, s.moment.z,
+                ]
+            },
+            predicted_fly: Loads::ZERO,
+        };
+        let inputs = vec![
+            mk("global", None, -1.0),
+            mk("fz_up@0.50", Some(Maneuver::FzUp), -1.5),
+        ];
+        let r = analyse(&inputs, &f, 1e4, 1e3, &scales).expect("analyse");
+        let expect = scales.star6(&Loads {
+            force_n: Vector3::new(0.0, 0.0, -0.5 / 1e4),
+            moment_nm: Vector3::zeros(),
+        });
+        assert!((r[1].measured_star[2] - expect[2]).abs() < 1e-12 * expect[2].abs().max(1.0));
+        assert!(r[1].measured_star[2] < 0.0);
+        assert_eq!(r[0].measured_star, [0.0; 6]);
+        assert!(analyse(&inputs[1..], &f, 1e4, 1e3, &scales).is_err());
+        let md = render_markdown(&r, &[]);
+        assert!(md.contains("## fz_up"));
+        let svg = render_svg("fz_up", &r);
+        assert!(svg.starts_with("<svg") && svg.contains("polyline"));
+        assert_eq!(render_csv(&r).lines().count(), 3);
+    }
+}

@@ -1,0 +1,24 @@
+//! One module per subcommand; [`run`] dispatches.
+
+use crate::cli::Command;
+
+mod common;
+pub use common::describe as describe_maneuver;
+pub mod fit;
+pub mod maneuver;
+pub mod predict;
+pub mod scale;
+pub mod sweep;
+pub mod validate_seed;
+
+/// Run one subcommand.
+pub fn run(command: Command) -> anyhow::Result<()> {
+    match command {
+        Command::Maneuver(a) => maneuver::run(&a),
+        Command::Predict(a) => predict::run(&a),
+        Command::Scale(a) => scale::run(&a),
+        Command::Fit(a) => fit::run(&a),
+        Command::ValidateSeed(a) => validate_seed::run(&a),
+        Command::Sweep(a) => sweep::run(&a),
+    }
+}
