@@ -347,6 +347,34 @@ mod tests {
     }
 
     #[test]
+    fn step_response_matches_second_order_settings() {
+        let cfg = ServoConfig {
+            deadband_us: 0.0,
+            ..Default::default()
+        };
+        let (w, z) = (
+            2.0 * std::f64::consts::PI * cfg.bandwidth_hz,
+            cfg.damping_ratio,
+        );
+        let mut s = servo(cfg);
+        let a = 9f64.to_radians();
+        let wd = w * (1.0 - z * z).sqrt();
+        for k in 0..300 {
+            let t0 = k as f64 * 1e-3;
+            let st = s.step(1600.0, t0, 1e-3, false, 2.5e-4);
+            assert!(!st.slew_limited);
+            let t = t0 + 1e-3;
+            let want =
+                a * (1.0 - (-z * w * t).exp() * ((wd * t).cos() + z * w / wd * (wd * t).sin()));
+            assert!(
+                (s.angle() - want).abs() < 1e-12,
+                "t = {t}: {} vs {want}",
+                s.angle()
+            );
+        }
+    }
+
+    #[test]
     fn deadband_ignores_small_changes() {
         let mut s = servo(ServoConfig {
             deadband_us: 3.0,
