@@ -271,6 +271,10 @@ pub struct LookaheadBuffer {
     /// The controller announced the end of its stream (an empty chunk): running out of
     /// points is then the planned end, not an underrun.
     pub end_of_stream: bool,
+    /// An underrun happened: setpoint chunks are refused until the controller sends an
+    /// end-of-stream chunk or the park service is called, so that a late stream never
+    /// jerks the wings from the rest pose back into mid-stroke.
+    pub fault_latched: bool,
 }
 
 impl LookaheadBuffer {
@@ -567,6 +571,8 @@ pub fn run_rig<T: Transport, B: RigBackend>(
                         buffer.end_of_stream = false;
                     } else {
                         report.underruns += 1;
+                        buffer.fault_latched = true;
+                        buffer.clear();
                         last_fault =
                             format!("look-ahead underrun at t = {:.6} s", now_ns as f64 * 1e-9);
                     }
@@ -663,6 +669,7 @@ pub fn run_rig<T: Transport, B: RigBackend>(
                 lost_steps,
                 saturations,
                 &last_fault,
+                buffer.fault_latched,
             ))?;
         }
     }
@@ -684,9 +691,18 @@ fn accept_chunk(
         return;
     }
     if m.points.is_empty() {
-        // End of stream: run out the buffer, then come to rest without a fault.
-        buffer.end_of_stream = true;
+        // End of stream: run out the buffer, then come to rest without a fault. After an
+        // underrun it acknowledges the fault instead.
+        if buffer.fault_latched {
+            buffer.fault_latched = false;
+        } else {
+            buffer.end_of_stream = true;
+        }
         report.chunks += 1;
+        return;
+    }
+    if buffer.fault_latched {
+        report.refused_chunks += 1;
         return;
     }
     buffer.end_of_stream = false;
@@ -736,6 +752,7 @@ fn handle_services<B: RigBackend>(
                         }
                     } else {
                         buffer.clear();
+                        buffer.fault_latched = false;
                         *motion = Motion::Stopping {
                             t0_ns: now_ns,
                             from: *last_sp,
@@ -763,6 +780,7 @@ fn handle_services<B: RigBackend>(
     Ok(())
 }
 
+#[allow(clippy::too_many_arguments)]
 fn diagnostics(
     now_ns: i64,
     motion: &Motion,
@@ -771,6 +789,7 @@ fn diagnostics(
     lost: [i64; 2],
     saturations: u64,
     last_fault: &str,
+    fault_latched: bool,
 ) -> DiagnosticArray {
     let state = match motion {
         Motion::Idle => "idle",
@@ -811,6 +830,7 @@ fn diagnostics(
                 kv("lost_steps_right", lost[1].to_string()),
                 kv("saturated_steps", saturations.to_string()),
                 kv("last_fault", last_fault.into()),
+                kv("fault_latched", fault_latched.to_string()),
             ],
         }],
     }
@@ -862,6 +882,34 @@ mod tests {
             assert!(b.velocity[j].abs() < 1e-9);
             assert!(b.acceleration[j].abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn a_latched_underrun_refuses_chunks_until_end_of_stream() {
+        let mut b = LookaheadBuffer {
+            fault_latched: true,
+            ..Default::default()
+        };
+        let mut motion = Motion::Idle;
+        let mut report = RigReport::default();
+        let chunk = JointTrajectory {
+            header: Header::default(),
+            joint_names: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
+            points: vec![JointTrajectoryPoint {
+                positions: vec![0.0; 6],
+                ..Default::default()
+            }],
+        };
+        accept_chunk(chunk.clone(), &mut b, &mut motion, &mut report, false);
+        assert_eq!((report.refused_chunks, motion), (1, Motion::Idle));
+        let eos = JointTrajectory {
+            points: vec![],
+            ..chunk.clone()
+        };
+        accept_chunk(eos, &mut b, &mut motion, &mut report, false);
+        assert!(!b.fault_latched && !b.end_of_stream);
+        accept_chunk(chunk, &mut b, &mut motion, &mut report, false);
+        assert_eq!((report.refused_chunks, motion), (1, Motion::Tracking));
     }
 
     #[test]
