@@ -397,6 +397,9 @@ pub enum StreamError {
         /// Reason.
         reason: &'static str,
     },
+    /// The rig reported a latched fault (look-ahead underrun or emergency stop).
+    #[error("rig fault: {0}; the rig refuses setpoints until it is parked or acknowledged")]
+    RigFault(String),
     /// The rig clock did not advance.
     #[error("rig clock did not advance for {0:?}; is the rig running?")]
     RigTimeout(StdDuration),
@@ -618,6 +621,17 @@ pub fn stream<T: Transport>(
         }
         while let Some(m) = diag_sub.try_recv()? {
             bag.write(topics::DIAGNOSTICS, nonneg(m.header.stamp.as_nanos()), &m)?;
+            // A latched rig fault (underrun, e-stop) ends the stream: the rig refuses
+            // further setpoints, so going on would only record a maneuver that did not run.
+            if let Some(st) = m.status.iter().find(|st| {
+                st.level == DiagnosticStatus::ERROR
+                    && st.values.iter().any(|kv| {
+                        (kv.key == "fault_latched" && kv.value == "true")
+                            || (kv.key == "state" && kv.value == "emergency_stop")
+                    })
+            }) {
+                return Err(StreamError::RigFault(st.message.clone()));
+            }
         }
         if next >= plan.len() && !sent_end {
             // An empty chunk marks the end of the stream: the rig runs out its buffer and
