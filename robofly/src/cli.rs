@@ -9,8 +9,14 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 #[derive(Debug, Parser)]
 #[command(name = "robofly", version, about, long_about = None)]
 pub struct Cli {
-    /// Log filter (tracing `EnvFilter` syntax), e.g. `info` or `robofly=debug`.
-    #[arg(long, global = true, env = "ROBOFLY_LOG", default_value = "warn")]
+    /// Log filter (tracing `EnvFilter` syntax), e.g. `info` or `robofly=debug`. The DDS
+    /// library's own messages are off by default (`rustdds=warn` turns them on).
+    #[arg(
+        long,
+        global = true,
+        env = "ROBOFLY_LOG",
+        default_value = "warn,rustdds=off"
+    )]
     pub log: String,
     /// The command to run.
     #[command(subcommand)]

@@ -27,6 +27,10 @@ use crate::transport::TransportKind;
 use crate::transport::ros2::NetworkConfig;
 use crate::wire::{self, WrenchBatch};
 
+/// Margin kept inside the rig's stroke and deviation limits when maneuvers are scaled down
+/// to fit (degrees).
+pub const LIMIT_MARGIN_DEG: f64 = 0.25;
+
 /// A sweep definition, as written in `config/sweeps/*.toml`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -283,13 +287,15 @@ impl MotorMap for RigMotorMap {
     }
 }
 
-/// A wingbeat entered smoothly from a pose at rest: a quintic from `from` (zero rate and
-/// acceleration) to the wingbeat's start state over `blend_s`, then the wingbeat.
+/// A wingbeat entered smoothly from a pose at rest: over `blend_s` the motion is
+/// `q = from + s(τ)·(w(t − blend_s) − from)` with the smoothstep `s = 10τ³ − 15τ⁴ + 6τ⁵`,
+/// `τ = t/blend_s`, then the wingbeat `w` itself. It starts at rest (`s = s' = s'' = 0`), meets
+/// the wingbeat with matching rate and acceleration (`s = 1`, `s' = s'' = 0`), and never leaves
+/// the range between the rest pose and the wingbeat's angles (no overshoot).
 pub struct BlendedTrajectory {
     from: [f64; JOINTS],
     blend_s: f64,
     wingbeat: WingbeatTrajectory,
-    start: JointSetpoint,
 }
 
 impl BlendedTrajectory {
@@ -300,40 +306,31 @@ impl BlendedTrajectory {
         wingbeat: &Wingbeat,
         robot_frequency_hz: f64,
     ) -> Self {
-        let wingbeat = WingbeatTrajectory::new(wingbeat, robot_frequency_hz);
-        let start = wingbeat.sample(0.0);
         BlendedTrajectory {
             from,
             blend_s,
-            wingbeat,
-            start,
+            wingbeat: WingbeatTrajectory::new(wingbeat, robot_frequency_hz),
         }
     }
 }
 
 impl JointTrajectorySource for BlendedTrajectory {
     fn sample(&self, t_s: f64) -> JointSetpoint {
+        let w = self.wingbeat.sample(t_s - self.blend_s);
         if t_s >= self.blend_s {
-            return self.wingbeat.sample(t_s - self.blend_s);
+            return w;
         }
-        // Quintic Hermite from (p0, 0, 0) at 0 to (p1, v1, a1) at T.
         let tt = self.blend_s;
+        let tau = (t_s / tt).max(0.0);
+        let s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
+        let ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / tt;
+        let dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / (tt * tt);
         let mut sp = JointSetpoint::default();
         for j in 0..JOINTS {
-            let (p0, p1, v1, a1) = (
-                self.from[j],
-                self.start.position[j],
-                self.start.velocity[j],
-                self.start.acceleration[j],
-            );
-            let h = p1 - p0;
-            let c3 = (20.0 * h - 8.0 * v1 * tt + a1 * tt * tt) / (2.0 * tt.powi(3));
-            let c4 = (-30.0 * h + 14.0 * v1 * tt - 2.0 * a1 * tt * tt) / (2.0 * tt.powi(4));
-            let c5 = (12.0 * h - 6.0 * v1 * tt + a1 * tt * tt) / (2.0 * tt.powi(5));
-            let t = t_s.max(0.0);
-            sp.position[j] = p0 + t * t * t * (c3 + t * (c4 + t * c5));
-            sp.velocity[j] = t * t * (3.0 * c3 + t * (4.0 * c4 + 5.0 * t * c5));
-            sp.acceleration[j] = t * (6.0 * c3 + t * (12.0 * c4 + 20.0 * t * c5));
+            let d = w.position[j] - self.from[j];
+            sp.position[j] = self.from[j] + s * d;
+            sp.velocity[j] = ds * d + s * w.velocity[j];
+            sp.acceleration[j] = dds * d + 2.0 * ds * w.velocity[j] + s * w.acceleration[j];
         }
         sp
     }
@@ -375,9 +372,12 @@ pub fn run(cfg: &SweepConfig, sweep_file: &Path, out_dir: &Path) -> anyhow::Resu
             rig_cfg.load_calibration(wing, &text, &p.display().to_string())?;
         }
     }
+    // The maneuver generator checks the limits on sampled peaks; keep a margin so that the
+    // 1 kHz trajectory between those samples never touches the mechanical stop.
+    let margin = LIMIT_MARGIN_DEG.to_radians();
     let limits = RigLimits {
-        stroke_max_rad: rig_cfg.geometry.stroke_limit,
-        deviation_max_rad: rig_cfg.geometry.deviation_limit,
+        stroke_max_rad: rig_cfg.geometry.stroke_limit - margin,
+        deviation_max_rad: rig_cfg.geometry.deviation_limit - margin,
     };
     let conditions = cfg.conditions(limits)?;
 
