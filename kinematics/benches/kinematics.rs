@@ -173,7 +173,32 @@ fn quasi_steady(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, legendre, quasi_steady);
+/// Generating a maneuver wingbeat (a = a_glob + b·F*, rig-limit check, periodic closure).
+fn maneuver(c: &mut Criterion) {
+    use kinematics::maneuver::{
+        GenerateOptions, Maneuver, ManeuverModel, ManeuverRequest, Strength,
+    };
+    let model = ManeuverModel::seed_default();
+    let mut g = c.benchmark_group("maneuver");
+    let req = ManeuverRequest::single(Maneuver::FzUp, Strength::FractionOfMax(0.5));
+    let no_limits = GenerateOptions {
+        limits: None,
+        ..GenerateOptions::default()
+    };
+    g.bench_function("generate_closed_no_limit_check", |b| {
+        b.iter(|| model.generate(black_box(&req), &no_limits))
+    });
+    g.bench_function("generate_closed_with_rig_limits", |b| {
+        b.iter(|| model.generate(black_box(&req), &GenerateOptions::default()))
+    });
+    let limited = ManeuverRequest::single(Maneuver::FzUp, Strength::FractionOfMax(1.2));
+    g.bench_function("generate_closed_limit_reduction", |b| {
+        b.iter(|| model.generate(black_box(&limited), &GenerateOptions::default()))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, legendre, quasi_steady, maneuver);
 criterion_group! {
     name = cpu;
     config = Criterion::default().with_measurement(CpuTime);

@@ -926,11 +926,17 @@ fn add_scaled(global: &Wingbeat, dev: &PerWing<WingCoeffs>, s: f64) -> Wingbeat 
 pub fn peak_abs(wb: &Wingbeat, wing: Wing, angle: Angle, samples_per_stroke: usize) -> f64 {
     let n = samples_per_stroke.max(2);
     let mut peak = 0.0f64;
+    let mut v = [0.0];
     for stroke in [Stroke::Down, Stroke::Up] {
+        let c = wb.coeffs(wing, angle).get(stroke);
         for i in 0..=n {
             let x = -1.0 + 2.0 * i as f64 / n as f64;
-            let v = wb.angle_in_stroke(wing, angle, stroke, x)[0];
-            peak = peak.max(v.abs());
+            // Values only: the limit check needs no derivatives.
+            crate::legendre::series_with_derivatives(c, 0, x, &mut v);
+            if v[0].is_nan() {
+                return f64::NAN; // f64::max would drop it
+            }
+            peak = peak.max(v[0].abs());
         }
     }
     peak
