@@ -158,18 +158,14 @@ mod tests {
                 }
             }
         }
-        for m in 0..=order {
-            for n in 0..=order {
+        for (m, row) in gram.iter().enumerate() {
+            for (n, g) in row.iter().enumerate() {
                 let expect = if m == n {
                     2.0 / (2.0 * n as f64 + 1.0)
                 } else {
                     0.0
                 };
-                assert!(
-                    (gram[m][n] - expect).abs() < 2e-4,
-                    "m={m} n={n} {}",
-                    gram[m][n]
-                );
+                assert!((g - expect).abs() < 2e-4, "m={m} n={n} {g}");
             }
         }
     }

@@ -79,7 +79,7 @@ pub fn describe(g: &GeneratedManeuver) -> Vec<String> {
     let mut lines = Vec::new();
     for ((m, req), (_, applied)) in g.requested.iter().zip(&g.applied) {
         lines.push(format!(
-            "maneuver {m}: requested {}* = {req:.6e}, applied {applied:.6e}",
+            "maneuver {m}: requested {} = {req:.6e}, applied {applied:.6e}",
             m.quantity()
         ));
     }
