@@ -56,6 +56,9 @@ pub struct SweepConfig {
     pub blend_s: f64,
     /// Rig configuration file, relative to the sweep file.
     pub rig: PathBuf,
+    /// Servo calibration tables (left, right wing), relative to the sweep file; absent: the
+    /// rig configuration's own tables.
+    pub servo_calibration: Option<[PathBuf; 2]>,
     /// Seed of the simulated rig's random generator.
     pub seed: u64,
     /// Control (setpoint) rate (Hz).
@@ -77,6 +80,7 @@ impl Default for SweepConfig {
             robot_frequency_hz: None,
             blend_s: 3.0,
             rig: PathBuf::from("../rig/robofly.toml"),
+            servo_calibration: None,
             seed: 1,
             control_rate_hz: 1000.0,
             transport: "ros2".into(),
@@ -362,13 +366,11 @@ pub fn run(cfg: &SweepConfig, sweep_file: &Path, out_dir: &Path) -> anyhow::Resu
         .with_context(|| format!("reading {}", rig_path.display()))?;
     let rig_name = rig_path.display().to_string();
     let mut rig_cfg = sim_rig::config::RigConfig::from_toml_str(&rig_text, &rig_name)?;
-    let rig_dir = rig_path.parent().unwrap_or(Path::new("."));
-    for (wing, file) in [
-        (Wing::Left, "servo_calibration_left.toml"),
-        (Wing::Right, "servo_calibration_right.toml"),
-    ] {
-        let p = rig_dir.join(file);
-        if let Ok(text) = std::fs::read_to_string(&p) {
+    if let Some(files) = &cfg.servo_calibration {
+        for (wing, file) in Wing::BOTH.into_iter().zip(files) {
+            let p = base.join(file);
+            let text =
+                std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
             rig_cfg.load_calibration(wing, &text, &p.display().to_string())?;
         }
     }
