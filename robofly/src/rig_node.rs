@@ -264,6 +264,36 @@ fn quintic(from: &JointSetpoint, to: &[f64; JOINTS], dur: f64, t: f64) -> JointS
     out
 }
 
+/// How long a lock-step rig waits for a reliable reader before it gives up (wall time).
+pub const LOCKSTEP_PUBLISH_PATIENCE: StdDuration = StdDuration::from_secs(30);
+
+/// A publisher that, when `retry` is set, retries a publish that would block (a reliable
+/// reader behind) every millisecond for up to [`LOCKSTEP_PUBLISH_PATIENCE`].
+struct Patient<M> {
+    inner: Box<dyn Publisher<M>>,
+    retry: bool,
+}
+
+impl<M: Send> Publisher<M> for Patient<M> {
+    fn publish(&mut self, msg: &M) -> Result<(), TransportError> {
+        let t0 = Instant::now();
+        loop {
+            match self.inner.publish(msg) {
+                Err(TransportError::WouldBlock { .. })
+                    if self.retry && t0.elapsed() < LOCKSTEP_PUBLISH_PATIENCE =>
+                {
+                    std::thread::sleep(StdDuration::from_millis(1));
+                }
+                r => return r,
+            }
+        }
+    }
+}
+
+fn patient<M: Send + 'static>(inner: Box<dyn Publisher<M>>, retry: bool) -> Box<dyn Publisher<M>> {
+    Box::new(Patient { inner, retry })
+}
+
 /// The setpoint buffer: absolute rig time (ns) → setpoint.
 #[derive(Debug, Default)]
 pub struct LookaheadBuffer {
@@ -397,16 +427,30 @@ pub fn run_rig<T: Transport, B: RigBackend>(
     let dt_ns = (1e9 / cfg.sensor_rate_hz).round() as i64;
     let dt_s = dt_ns as f64 * 1e-9;
 
-    let mut wrench_pub: Box<dyn Publisher<WrenchStamped>> =
-        t.publisher(topics::WRENCH, topics::wrench_qos())?;
-    let mut batch_pub: Box<dyn Publisher<WrenchBatch>> =
-        t.publisher(topics::WRENCH_BATCH, topics::batch_qos())?;
-    let mut js_pub: Box<dyn Publisher<JointState>> =
-        t.publisher(topics::JOINT_STATES, topics::joint_state_qos())?;
-    let mut diag_pub: Box<dyn Publisher<DiagnosticArray>> =
-        t.publisher(topics::DIAGNOSTICS, topics::diagnostics_qos())?;
+    // In lock-step a reliable reader that falls behind holds the simulation back (simulated
+    // time simply waits) instead of failing the node.
+    let lockstep = cfg.mode == ClockMode::LockStep;
+    let mut wrench_pub = patient(
+        t.publisher::<WrenchStamped>(topics::WRENCH, topics::wrench_qos())?,
+        lockstep,
+    );
+    let mut batch_pub = patient(
+        t.publisher::<WrenchBatch>(topics::WRENCH_BATCH, topics::batch_qos())?,
+        lockstep,
+    );
+    let mut js_pub = patient(
+        t.publisher::<JointState>(topics::JOINT_STATES, topics::joint_state_qos())?,
+        lockstep,
+    );
+    let mut diag_pub = patient(
+        t.publisher::<DiagnosticArray>(topics::DIAGNOSTICS, topics::diagnostics_qos())?,
+        lockstep,
+    );
     let mut clock_pub: Option<Box<dyn Publisher<Clock>>> = if cfg.publish_clock {
-        Some(t.publisher(topics::CLOCK, topics::clock_qos())?)
+        Some(patient(
+            t.publisher(topics::CLOCK, topics::clock_qos())?,
+            lockstep,
+        ))
     } else {
         None
     };

@@ -23,8 +23,8 @@ use crate::controller::{
 };
 use crate::record::BagWriter;
 use crate::rig_node::{self, ClockMode, RigNodeConfig};
-use crate::transport::TransportKind;
 use crate::transport::ros2::NetworkConfig;
+use crate::transport::{Transport, TransportKind};
 use crate::wire::{self, WrenchBatch};
 
 /// Margin kept inside the rig's stroke and deviation limits when maneuvers are scaled down
@@ -394,7 +394,6 @@ pub fn run(cfg: &SweepConfig, sweep_file: &Path, out_dir: &Path) -> anyhow::Resu
         None => pair.matched_robot_frequency_hz(Reynolds::SecondMoment)?,
     };
     let pair = pair.with_robot_frequency(robot_f)?;
-    let period_s = 1.0 / robot_f;
 
     std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     let bag_dir = out_dir.join("bag");
@@ -404,8 +403,11 @@ pub fn run(cfg: &SweepConfig, sweep_file: &Path, out_dir: &Path) -> anyhow::Resu
 
     // The rig node in its own thread (its own DDS participant).
     let net = NetworkConfig::from_env()?;
+    // In lock-step simulated time stands still while the rig waits, so a slow controller is
+    // no fault of the motion; only a controller gone for half a minute is.
     let node_cfg = RigNodeConfig {
         mode: ClockMode::LockStep,
+        lockstep_stall_s: 30.0,
         ..RigNodeConfig::default()
     };
     let park = node_cfg.park_pose;
@@ -419,49 +421,35 @@ pub fn run(cfg: &SweepConfig, sweep_file: &Path, out_dir: &Path) -> anyhow::Resu
     };
     let map = RigMotorMap(sim_rig::motor_map::MotorMap::new(&rig_cfg));
     let dt_ns = (1e9 / cfg.control_rate_hz).round() as i64;
-    let mut windows = Vec::with_capacity(conditions.len());
-    let result = (|| -> anyhow::Result<()> {
-        for (i, c) in conditions.iter().enumerate() {
-            let src = BlendedTrajectory::new(park, cfg.blend_s, &c.wingbeat, robot_f);
-            let scfg = StreamConfig {
-                control_rate_hz: cfg.control_rate_hz,
-                duration_s: cfg.blend_s + cfg.wingbeats as f64 * period_s,
-                ..StreamConfig::default()
-            };
-            let plan = controller::plan(&src, SafetyLimits::default(), &map, &scfg)
-                .with_context(|| format!("condition `{}`", c.name))?;
-            let report = controller::stream_on(kind, net, &plan, &map, &scfg, &mut bag)
-                .with_context(|| format!("streaming condition `{}`", c.name))?;
-            let from = report.start_ns
-                + ((cfg.blend_s + cfg.discard as f64 * period_s) * 1e9).round() as i64;
-            let to = report.start_ns
-                + ((cfg.blend_s + cfg.wingbeats as f64 * period_s) * 1e9).round() as i64;
-            let mut meta = std::collections::BTreeMap::new();
-            meta.insert("name".to_string(), c.name.clone());
-            meta.insert("start_ns".to_string(), report.start_ns.to_string());
-            meta.insert("average_from_ns".to_string(), from.to_string());
-            meta.insert("average_to_ns".to_string(), to.to_string());
-            meta.insert("robot_frequency_hz".to_string(), robot_f.to_string());
-            meta.insert("notes".to_string(), c.notes.join("; "));
-            bag.write_metadata(&format!("condition/{i:03}"), meta)?;
-            tracing::info!(condition = %c.name, setpoints = report.setpoints, "condition done");
-            eprintln!(
-                "[{}/{}] {} — {} setpoints streamed",
-                i + 1,
-                conditions.len(),
-                c.name,
-                report.setpoints
-            );
-            windows.push((from, to));
+    let env = StreamEnv {
+        cfg,
+        conditions: &conditions,
+        map: &map,
+        park,
+        robot_f,
+    };
+    // One controller node for the whole sweep (no re-discovery between conditions).
+    let result = match kind {
+        TransportKind::Ros2 => crate::transport::ros2::Ros2Transport::create("controller", net)
+            .map_err(anyhow::Error::from)
+            .and_then(|mut t| env.stream_all(&mut t, &mut bag)),
+        TransportKind::Iceoryx2 => {
+            crate::transport::iox::IoxTransport::create("robofly_controller")
+                .map_err(anyhow::Error::from)
+                .and_then(|mut t| env.stream_all(&mut t, &mut bag))
         }
-        Ok(())
-    })();
+    };
     stop.store(true, Ordering::Relaxed);
     let rig_report = rig_thread
         .join()
-        .map_err(|_| anyhow::anyhow!("the rig thread panicked"))?;
-    result?;
-    let rig_report = rig_report?;
+        .map_err(|_| anyhow::anyhow!("the rig thread panicked"))?
+        .context("the simulated rig node failed")?;
+    let windows = result.with_context(|| {
+        format!(
+            "rig: {} steps, {} chunks accepted, {} refused, {} look-ahead underrun(s)",
+            rig_report.steps, rig_report.chunks, rig_report.refused_chunks, rig_report.underruns
+        )
+    })?;
     let summary = bag.finish()?;
 
     // Read the recording back: the analysis uses what was recorded, nothing else.
@@ -538,6 +526,62 @@ pub fn run(cfg: &SweepConfig, sweep_file: &Path, out_dir: &Path) -> anyhow::Resu
         underruns: rig_report.underruns,
         samples: samples.len(),
     })
+}
+
+/// What streaming the conditions of a sweep needs.
+struct StreamEnv<'a> {
+    cfg: &'a SweepConfig,
+    conditions: &'a [Condition],
+    map: &'a RigMotorMap,
+    park: [f64; JOINTS],
+    robot_f: f64,
+}
+
+impl StreamEnv<'_> {
+    /// Stream every condition in turn over `t`, recording into `bag`; returns each
+    /// condition's averaging window (rig time, ns).
+    fn stream_all<T: Transport>(
+        &self,
+        t: &mut T,
+        bag: &mut BagWriter,
+    ) -> anyhow::Result<Vec<(i64, i64)>> {
+        let (cfg, period_s) = (self.cfg, 1.0 / self.robot_f);
+        let mut windows = Vec::with_capacity(self.conditions.len());
+        for (i, c) in self.conditions.iter().enumerate() {
+            let src = BlendedTrajectory::new(self.park, cfg.blend_s, &c.wingbeat, self.robot_f);
+            let scfg = StreamConfig {
+                control_rate_hz: cfg.control_rate_hz,
+                duration_s: cfg.blend_s + cfg.wingbeats as f64 * period_s,
+                ..StreamConfig::default()
+            };
+            let plan = controller::plan(&src, SafetyLimits::default(), self.map, &scfg)
+                .with_context(|| format!("condition `{}`", c.name))?;
+            let report = controller::stream(t, &plan, self.map, &scfg, bag)
+                .with_context(|| format!("streaming condition `{}`", c.name))?;
+            let from = report.start_ns
+                + ((cfg.blend_s + cfg.discard as f64 * period_s) * 1e9).round() as i64;
+            let to = report.start_ns
+                + ((cfg.blend_s + cfg.wingbeats as f64 * period_s) * 1e9).round() as i64;
+            let mut meta = std::collections::BTreeMap::new();
+            meta.insert("name".to_string(), c.name.clone());
+            meta.insert("start_ns".to_string(), report.start_ns.to_string());
+            meta.insert("average_from_ns".to_string(), from.to_string());
+            meta.insert("average_to_ns".to_string(), to.to_string());
+            meta.insert("robot_frequency_hz".to_string(), self.robot_f.to_string());
+            meta.insert("notes".to_string(), c.notes.join("; "));
+            bag.write_metadata(&format!("condition/{i:03}"), meta)?;
+            tracing::info!(condition = %c.name, setpoints = report.setpoints, "condition done");
+            eprintln!(
+                "[{}/{}] {} — {} setpoints streamed",
+                i + 1,
+                self.conditions.len(),
+                c.name,
+                report.setpoints
+            );
+            windows.push((from, to));
+        }
+        Ok(windows)
+    }
 }
 
 /// All wrench samples of the batched topic of a recording: (rig time ns, sensor wrench).

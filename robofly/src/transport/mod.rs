@@ -117,6 +117,15 @@ pub enum TransportError {
         /// Middleware error text.
         detail: String,
     },
+    /// A reliable writer's history is full: a reader has not acknowledged enough samples.
+    /// The message was not sent; retrying later can succeed.
+    #[error("{transport}: publishing on {topic} would block (a reliable reader is not keeping up)")]
+    WouldBlock {
+        /// Transport name.
+        transport: &'static str,
+        /// Topic.
+        topic: String,
+    },
     /// Sending failed.
     #[error("{transport}: publishing on {topic} failed: {detail}")]
     Send {

@@ -190,13 +190,17 @@ struct RosPub<M: RosMessage> {
 }
 impl<M: RosMessage> Publisher<M> for RosPub<M> {
     fn publish(&mut self, msg: &M) -> Result<(), TransportError> {
-        self.publisher
-            .publish(msg.clone())
-            .map_err(|e| TransportError::Send {
+        self.publisher.publish(msg.clone()).map_err(|e| match e {
+            ros2_client::WriteError::WouldBlock { .. } => TransportError::WouldBlock {
+                transport: "ros2",
+                topic: self.topic.clone(),
+            },
+            e => TransportError::Send {
                 transport: "ros2",
                 topic: self.topic.clone(),
                 detail: format!("{e:?}"),
-            })
+            },
+        })
     }
 }
 
