@@ -6,28 +6,15 @@ use std::fmt::Write as _;
 
 use anyhow::Context as _;
 use kinematics::fit::periodic_closure;
-use kinematics::maneuver::{
-    Axis, GenerateOptions, Maneuver, ManeuverModel, ManeuverRequest, Strength,
-};
+use kinematics::maneuver::{GenerateOptions, Maneuver, ManeuverModel, ManeuverRequest, Strength};
 use kinematics::nondim::NondimScales;
 use kinematics::planform::FLY_MASS_KG;
 use kinematics::quasi_steady::{QsConfig, QsModel};
 use kinematics::validation::{delta_star, wingbeat_report};
 use kinematics::wingbeat::Wing;
 
+use crate::analysis::axis_index;
 use crate::cli::ValidateSeedArgs;
-
-/// Index of a maneuver's axis in `[Fx, Fy, Fz, Mx, My, Mz]`.
-pub fn axis_index(a: Axis) -> usize {
-    match a {
-        Axis::ForceX => 0,
-        Axis::ForceY => 1,
-        Axis::ForceZ => 2,
-        Axis::MomentX => 3,
-        Axis::MomentY => 4,
-        Axis::MomentZ => 5,
-    }
-}
 
 /// One maneuver at one strength.
 #[derive(Debug, Clone)]
