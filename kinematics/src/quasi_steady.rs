@@ -56,6 +56,17 @@
 //! ~1e-10 of the exact fit; see [`CoefficientTable`]). [`QsModel::for_each_element`] evaluates
 //! the exact fit and reports every intermediate value.
 //!
+//! **Stationary body.** When the body velocity and angular velocity are both exactly zero
+//! (the rig, the seed's hovering runs), `u = r (ω_w × y_w)` for every element: the direction
+//! of the chord-normal-plane velocity, α, `C_L` and `C_D` are the same along the span and
+//! `U = r U₁` with `U₁ = |ω_w × y_w|` in the chord-normal plane. The loads then factor into one
+//! coefficient evaluation times planform sums precomputed over the same blade elements,
+//! `Σ ½ρcΔr·r²`, `Σ ½ρcΔr·r³` (translational force and moment about the joint) and
+//! `Σ C_rot ρc²Δr·r`, `Σ C_rot ρc²Δr·r²` (rotational), so a wing costs the same whatever the
+//! number of elements. The result equals the per-element sum to rounding (tested to 1e-12
+//! relative), including a wing at rest (`U₁ = 0`: zero loads) and both [`RotationalRate`]
+//! variants (the rate is common to all elements in either).
+//!
 //! ```
 //! use kinematics::quasi_steady::{QsConfig, QsModel, BodyMotion};
 //! use kinematics::wingbeat::{Wing, Wingbeat};
@@ -492,6 +503,43 @@ impl WingbeatAverage {
     }
 }
 
+/// Planform sums over the blade elements used when the body is stationary (see the module
+/// documentation, "Stationary body").
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct StationarySums {
+    /// `Σ ½ρ c Δr r²` (kg/m · m² = kg·m).
+    trans_r2: f64,
+    /// `Σ ½ρ c Δr r³` (kg·m²).
+    trans_r3: f64,
+    /// `Σ C_rot ρ c² Δr r` (kg/m · m = kg).
+    rot_r1: f64,
+    /// `Σ C_rot ρ c² Δr r²` (kg·m).
+    rot_r2: f64,
+}
+
+impl StationarySums {
+    /// Sums over the elements at radii `radius` (m) with constants `k_trans`, `k_rot`; `None`
+    /// if a radius is negative or not finite.
+    fn new(radius: &[f64], k_trans: &[f64], k_rot: &[f64]) -> Option<Self> {
+        if radius.iter().any(|r| !(r.is_finite() && *r >= 0.0)) {
+            return None;
+        }
+        let mut s = StationarySums {
+            trans_r2: 0.0,
+            trans_r3: 0.0,
+            rot_r1: 0.0,
+            rot_r2: 0.0,
+        };
+        for ((r, kt), kr) in radius.iter().zip(k_trans).zip(k_rot) {
+            s.trans_r2 += kt * r * r;
+            s.trans_r3 += kt * r * r * r;
+            s.rot_r1 += kr * r;
+            s.rot_r2 += kr * r * r;
+        }
+        Some(s)
+    }
+}
+
 /// The quasi-steady model with precomputed blade elements.
 #[derive(Debug, Clone)]
 pub struct QsModel {
@@ -500,6 +548,9 @@ pub struct QsModel {
     radius: Vec<f64>,
     k_trans: Vec<f64>,
     k_rot: Vec<f64>,
+    /// Planform sums of the stationary-body path; `None` if some element radius is negative
+    /// (then `u = r (ω_w × y_w)` does not keep one direction along the span).
+    stationary: Option<StationarySums>,
     table: CoefficientTable,
     joint_s: PerWing<Vector3<f64>>,
     reference_s: Vector3<f64>,
@@ -534,15 +585,16 @@ impl QsModel {
         )?;
         let elements = config.planform.blade_elements(config.n_elements)?;
         let rho = config.fluid_density_kg_m3;
-        let radius = elements.iter().map(|e| e.radius_m).collect();
-        let k_trans = elements
+        let radius: Vec<f64> = elements.iter().map(|e| e.radius_m).collect();
+        let k_trans: Vec<f64> = elements
             .iter()
             .map(|e| 0.5 * rho * e.chord_m * e.width_m)
             .collect();
-        let k_rot = elements
+        let k_rot: Vec<f64> = elements
             .iter()
             .map(|e| config.c_rot * rho * e.chord_m * e.chord_m * e.width_m)
             .collect();
+        let stationary = StationarySums::new(&radius, &k_trans, &k_rot);
         let table =
             CoefficientTable::new(&config.coefficients, CoefficientTable::DEFAULT_INTERVALS);
         let plane = config.geometry.stroke_plane.body_to_stroke();
@@ -557,6 +609,7 @@ impl QsModel {
             radius,
             k_trans,
             k_rot,
+            stationary,
             table,
             joint_s,
             reference_s,
@@ -611,7 +664,9 @@ impl QsModel {
     }
 
     /// Quasi-steady loads of `wing` with joint angles `state` (rad, rad/s, rad/s²) and body
-    /// motion `body`. Fast path (tabulated coefficients).
+    /// motion `body`. Fast path (tabulated coefficients); for a stationary body (both
+    /// vectors of `body` exactly zero) one coefficient evaluation and precomputed planform
+    /// sums replace the element loop (module documentation, "Stationary body").
     pub fn wing_loads(&self, wing: Wing, state: &WingState, body: &BodyMotion) -> WingLoads {
         let pose = wing_pose(wing, state);
         self.wing_loads_with_pose(wing, state, &pose, body)
@@ -625,6 +680,75 @@ impl QsModel {
         pose: &WingPose,
         body: &BodyMotion,
     ) -> WingLoads {
+        if let Some(sums) = &self.stationary
+            && body.velocity_m_s == Vector3::zeros()
+            && body.angular_velocity_rad_s == Vector3::zeros()
+        {
+            let s = self.stationary_sums(wing, state, pose, body, sums);
+            return self.assemble(wing, pose, &s);
+        }
+        self.wing_loads_elementwise(wing, state, pose, body)
+    }
+
+    /// Element sums of the stationary-body path: `[Σf_x, Σf_z, Σr f_x, Σr f_z, Σf_rot,
+    /// Σr f_rot]` (N, N·m; wing-frame components), as [`QsModel::element_sums`] gives them.
+    #[inline]
+    fn stationary_sums(
+        &self,
+        wing: Wing,
+        state: &WingState,
+        pose: &WingPose,
+        body: &BodyMotion,
+        sums: &StationarySums,
+    ) -> [f64; 6] {
+        let xw = pose.chord_axis();
+        let yw = pose.span_axis();
+        let zw = pose.normal_axis();
+        // u = r b for every element (r ≥ 0): same direction, α, C_L, C_D; U = r U₁.
+        let b = pose.angular_velocity.cross(&yw);
+        let (bx, bz) = (b.dot(&xw), b.dot(&zw));
+        let u1 = (bx * bx + bz * bz).sqrt();
+        let (cl, cd) = self.table.from_velocity(bx, bz);
+        let rot = match wing {
+            Wing::Right => self.rotation_rate(wing, state, pose, body),
+            Wing::Left => -self.rotation_rate(wing, state, pose, body),
+        };
+        let gx = u1 * (bz.abs().copysign(bx) * cl - cd * bx);
+        let gz = u1 * (bx.abs().copysign(-bz) * cl - cd * bz);
+        let gr = u1 * rot;
+        [
+            gx * sums.trans_r2,
+            gz * sums.trans_r2,
+            gx * sums.trans_r3,
+            gz * sums.trans_r3,
+            gr * sums.rot_r1,
+            gr * sums.rot_r2,
+        ]
+    }
+
+    /// As [`QsModel::wing_loads_with_pose`], always summing element by element (the general
+    /// path, also for a stationary body).
+    fn wing_loads_elementwise(
+        &self,
+        wing: Wing,
+        state: &WingState,
+        pose: &WingPose,
+        body: &BodyMotion,
+    ) -> WingLoads {
+        let s = self.element_sums(wing, state, pose, body);
+        self.assemble(wing, pose, &s)
+    }
+
+    /// Element-by-element sums `[Σf_x, Σf_z, Σr f_x, Σr f_z, Σf_rot, Σr f_rot]` (N, N·m;
+    /// wing-frame components) with tabulated coefficients.
+    #[inline]
+    fn element_sums(
+        &self,
+        wing: Wing,
+        state: &WingState,
+        pose: &WingPose,
+        body: &BodyMotion,
+    ) -> [f64; 6] {
         let xw = pose.chord_axis();
         let yw = pose.span_axis();
         let zw = pose.normal_axis();
@@ -659,6 +783,16 @@ impl QsModel {
             s[4] += frz;
             s[5] += r * frz;
         }
+        s
+    }
+
+    /// Loads from the element sums `s` (see [`QsModel::element_sums`]): forces on the span
+    /// axis, moments about the reference point.
+    #[inline]
+    fn assemble(&self, wing: Wing, pose: &WingPose, s: &[f64; 6]) -> WingLoads {
+        let xw = pose.chord_axis();
+        let zw = pose.normal_axis();
+        let joint = *self.joint_s.get(wing);
         let arm = joint - self.reference_s;
         let f_t = xw * s[0] + zw * s[1];
         let m_t = xw * s[3] - zw * s[2] + arm.cross(&f_t);
@@ -1096,7 +1230,120 @@ mod tests {
         })
     }
 
+    /// `|a − b| ≤ tol·|b|` (both zero passes).
+    fn close(a: &Vector3<f64>, b: &Vector3<f64>, tol: f64) -> bool {
+        (a - b).norm() <= tol * b.norm()
+    }
+
+    /// The stationary-body path against the element loop on the same state.
+    fn check_stationary_path(model: &QsModel, w: Wing, s: &WingState) -> Result<(), String> {
+        let pose = wing_pose(w, s);
+        let fast = model.wing_loads_with_pose(w, s, &pose, &BodyMotion::STATIONARY);
+        let elem = model.wing_loads_elementwise(w, s, &pose, &BodyMotion::STATIONARY);
+        let pairs = [
+            (
+                "F_trans",
+                fast.translational.force_n,
+                elem.translational.force_n,
+            ),
+            (
+                "M_trans",
+                fast.translational.moment_nm,
+                elem.translational.moment_nm,
+            ),
+            ("F_rot", fast.rotational.force_n, elem.rotational.force_n),
+            (
+                "M_rot",
+                fast.rotational.moment_nm,
+                elem.rotational.moment_nm,
+            ),
+            ("F_wing", fast.force_wing_n, elem.force_wing_n),
+            (
+                "M_joint_wing",
+                fast.moment_joint_wing_nm,
+                elem.moment_joint_wing_nm,
+            ),
+        ];
+        for (name, a, b) in pairs {
+            if !close(&a, &b, 1e-12) {
+                return Err(format!("{w:?} {name}: fast {a:?} vs elementwise {b:?}"));
+            }
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn stationary_path_is_taken_and_handles_a_wing_at_rest() {
+        let model = QsModel::new(QsConfig::fly()).unwrap();
+        assert!(model.stationary.is_some());
+        // All rates zero: U = 0 on every element, zero loads on both paths.
+        let s = PerAngle {
+            stroke: [0.4, 0.0, 0.0, 0.0, 0.0],
+            deviation: [0.1, 0.0, 0.0, 0.0, 0.0],
+            rotation: [1.2, 0.0, 0.0, 0.0, 0.0],
+        };
+        for w in Wing::BOTH {
+            let l = model.wing_loads(w, &s, &BodyMotion::STATIONARY);
+            assert_eq!(l.total().to_array(), [0.0; 6]);
+            assert_eq!(l.force_wing_n, Vector3::zeros());
+            assert_eq!(l.moment_joint_wing_nm, Vector3::zeros());
+            check_stationary_path(&model, w, &s).unwrap();
+        }
+        // Only η̇ non-zero: the span axis does not move (U = 0 up to the rounding of ω_w × y_w),
+        // so no force, rotational included (fly loads are ~1e-5 N).
+        let mut s2 = s;
+        s2.rotation[1] = 500.0;
+        for w in Wing::BOTH {
+            let l = model.wing_loads(w, &s2, &BodyMotion::STATIONARY);
+            assert!(l.total().force_n.norm() < 1e-18);
+            check_stationary_path(&model, w, &s2).unwrap();
+        }
+        // A moving wing gives non-zero loads that differ from a moving body's.
+        let mut s3 = s;
+        s3.stroke[1] = -900.0;
+        let still = model.wing_loads(Wing::Right, &s3, &BodyMotion::STATIONARY);
+        assert!(still.total().force_n.norm() > 0.0);
+        let moving = model.wing_loads(
+            Wing::Right,
+            &s3,
+            &BodyMotion {
+                velocity_m_s: Vector3::new(1e-3, 0.0, 0.0),
+                ..BodyMotion::STATIONARY
+            },
+        );
+        assert!(moving.total().force_n != still.total().force_n);
+        // A negative element radius disables the stationary path.
+        assert!(StationarySums::new(&[-1e-3, 1e-3], &[1.0, 1.0], &[1.0, 1.0]).is_none());
+        assert!(StationarySums::new(&[0.0, 1e-3], &[1.0, 1.0], &[1.0, 1.0]).is_some());
+    }
+
     proptest! {
+        #[test]
+        fn stationary_path_equals_element_path(s in state_strategy(), robot in any::<bool>(),
+                                               spanwise in any::<bool>(),
+                                               root in 0.0f64..0.2) {
+            let mut config = if robot { QsConfig::robot() } else { QsConfig::fly() };
+            let len = config.planform.length_m;
+            config.planform = config.planform.clone().with_root_offset(root * len);
+            if spanwise {
+                config.rotational_rate = RotationalRate::SpanwiseAngularVelocity;
+            }
+            let model = QsModel::new(config).unwrap();
+            prop_assert!(model.stationary.is_some());
+            // Robot rates are ~700× slower than the fly's; scale so both see realistic states.
+            let k = if robot { 0.26 / 189.0 } else { 1.0 };
+            let mut s = s;
+            for a in [&mut s.stroke, &mut s.deviation, &mut s.rotation] {
+                a[1] *= k;
+                a[2] *= k * k;
+            }
+            for w in Wing::BOTH {
+                if let Err(e) = check_stationary_path(&model, w, &s) {
+                    return Err(TestCaseError::fail(e));
+                }
+            }
+        }
+
         #[test]
         fn mirror_symmetry_of_loads(s in state_strategy(), vx in -1.0f64..1.0, vz in -1.0f64..1.0,
                                     wy in -50.0f64..50.0) {
