@@ -254,9 +254,11 @@ pub struct BoundaryJump {
 }
 
 impl Wingbeat {
-    /// A simple smooth test wingbeat: φ = amp·cos(2πτ) (not exactly representable, but low
-    /// order), θ = 0, η = π/2 + (π/4)·sin(2πτ)... built as exact Legendre series per stroke
-    /// for `down_up = 0.5`. Mainly for doc examples and tests: φ(0) = `amp`.
+    /// A minimal test wingbeat (same for both wings, frequency 1 Hz): φ linear in each stroke,
+    /// from `amp` to `−amp` in the downstroke and back in the upstroke (continuous in value,
+    /// not in rate); θ = 0; η constant per stroke, 0.7π in the downstroke and 0.3π in the
+    /// upstroke (a jump at each reversal). For doc examples and tests of the machinery only —
+    /// it is not periodically smooth; φ(0) = `amp`.
     pub fn sinusoidal(amp: f64, down_up: f64) -> Self {
         // φ: down  = amp·(−x) mapped so that φ(−1) = amp, φ(1) = −amp; up = amp·x.
         let phi = StrokeCoeffs {
