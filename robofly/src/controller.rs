@@ -242,10 +242,21 @@ impl SafetyFilter {
 /// Joint angles → actuator setpoints of the RoboFly rig: one stepper per stroke joint, one
 /// servo per deviation and rotation joint.
 pub trait MotorMap: Send {
-    /// Stepper axis names.
-    fn stepper_names(&self) -> Vec<String>;
-    /// Servo axis names.
-    fn servo_names(&self) -> Vec<String>;
+    /// Stepper axis names (one stepper per stroke joint on the RoboFly).
+    fn stepper_names(&self) -> Vec<String> {
+        vec!["left_stroke".into(), "right_stroke".into()]
+    }
+    /// Servo axis names (one servo per deviation and rotation joint).
+    fn servo_names(&self) -> Vec<String> {
+        [
+            "left_deviation",
+            "left_rotation",
+            "right_deviation",
+            "right_rotation",
+        ]
+        .map(String::from)
+        .to_vec()
+    }
     /// Actuator setpoint for joint angles `q` (rad).
     fn actuators(&self, q: &[f64; JOINTS]) -> Result<(Vec<i32>, Vec<f64>), MotorMapError>;
 }
@@ -297,19 +308,6 @@ impl Default for LinearMotorMap {
 }
 
 impl MotorMap for LinearMotorMap {
-    fn stepper_names(&self) -> Vec<String> {
-        vec!["left_stroke".into(), "right_stroke".into()]
-    }
-    fn servo_names(&self) -> Vec<String> {
-        [
-            "left_deviation",
-            "left_rotation",
-            "right_deviation",
-            "right_rotation",
-        ]
-        .map(String::from)
-        .to_vec()
-    }
     fn actuators(&self, q: &[f64; JOINTS]) -> Result<(Vec<i32>, Vec<f64>), MotorMapError> {
         let mut steppers = Vec::with_capacity(2);
         for j in [0usize, 3] {

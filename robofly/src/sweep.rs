@@ -249,19 +249,6 @@ impl SweepConfig {
 pub struct RigMotorMap(pub sim_rig::motor_map::MotorMap);
 
 impl MotorMap for RigMotorMap {
-    fn stepper_names(&self) -> Vec<String> {
-        vec!["left_stroke".into(), "right_stroke".into()]
-    }
-    fn servo_names(&self) -> Vec<String> {
-        [
-            "left_deviation",
-            "left_rotation",
-            "right_deviation",
-            "right_rotation",
-        ]
-        .map(String::from)
-        .to_vec()
-    }
     fn actuators(&self, q: &[f64; JOINTS]) -> Result<(Vec<i32>, Vec<f64>), MotorMapError> {
         let mut steppers = Vec::with_capacity(2);
         let mut servos = Vec::with_capacity(4);
