@@ -11,6 +11,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/WrenchBatch.msg"
   "msg/ActuatorPoint.msg"
   "msg/ActuatorTrajectory.msg"
+  "srv/BeginSegment.srv"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )
 

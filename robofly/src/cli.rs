@@ -54,6 +54,10 @@ pub struct SweepArgs {
     /// private network namespace with only the loopback, so no DDS packet leaves the machine.
     #[arg(long)]
     pub host_network: bool,
+    /// Continue an interrupted run in DIR: rerun only the conditions that are not complete,
+    /// with the run's own saved definition (`DIR/sweep.toml`, `DIR/rig.toml`).
+    #[arg(long, value_name = "DIR", conflicts_with = "out")]
+    pub resume: Option<PathBuf>,
 }
 
 /// Output format of a wingbeat.

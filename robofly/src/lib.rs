@@ -1,16 +1,20 @@
-//! The robofly application: command line, controller, transports, recording and analysis.
+//! The robofly application: command line, rig interface, rig node, controller, sweeps,
+//! recording and analysis.
+//!
+//! Layers inside the crate (each a module folder; arrows point at what a module uses):
+//! `commands` → `sweep` → (`controller`, `rig`, `record`, `analysis`) → `interface`
+//! (wire types, topics, joint types, transports).
 #![warn(missing_docs)]
 
 pub mod analysis;
 pub mod cli;
 pub mod commands;
 pub mod controller;
+pub mod interface;
 pub mod netns;
 pub mod record;
-pub mod rig_node;
-pub mod sim_backend;
+pub mod rig;
 pub mod sweep;
-pub mod topics;
-pub mod transport;
 pub mod wingbeat_io;
-pub mod wire;
+
+pub use interface::{topics, transport, wire};

@@ -5,8 +5,7 @@ use std::path::Path;
 
 use anyhow::Context as _;
 use kinematics::maneuver::{
-    GenerateOptions, GeneratedManeuver, Maneuver, ManeuverModel, ManeuverRequest, RigLimits,
-    Strength, Variant,
+    GenerateOptions, Maneuver, ManeuverModel, ManeuverRequest, RigLimits, Strength, Variant,
 };
 use kinematics::wingbeat::{Angle, Wingbeat};
 
@@ -74,35 +73,7 @@ pub fn variant(choice: VariantChoice) -> Variant {
     }
 }
 
-/// Describe a generated maneuver in provenance lines: components, scale, limit, sources.
-pub fn describe(g: &GeneratedManeuver) -> Vec<String> {
-    let mut lines = Vec::new();
-    for ((m, req), (_, applied)) in g.requested.iter().zip(&g.applied) {
-        lines.push(format!(
-            "maneuver {m}: requested {} = {req:.6e}, applied {applied:.6e}",
-            m.quantity()
-        ));
-    }
-    lines.push(format!("variant: {:?}", g.variant));
-    lines.push(format!("applied scale: {:.6}", g.applied_scale));
-    if let Some(hit) = &g.limited_by {
-        lines.push(format!(
-            "limited by the rig: {} {} peaks at {:.2}° > {:.2}° at full strength",
-            hit.wing.name(),
-            hit.angle.name(),
-            hit.peak_rad.to_degrees(),
-            hit.limit_rad.to_degrees()
-        ));
-    }
-    for s in &g.sources {
-        lines.push(format!("trend table: {s}"));
-    }
-    lines.push(format!(
-        "periodic closure: {}",
-        if g.closed { "applied" } else { "not applied" }
-    ));
-    lines
-}
+pub use crate::sweep::config::describe_maneuver as describe;
 
 /// Resolve where a wingbeat comes from: a file, a maneuver spec, or the global wingbeat.
 pub fn resolve(src: &WingbeatSource) -> anyhow::Result<Resolved> {

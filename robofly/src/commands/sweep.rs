@@ -1,45 +1,133 @@
 //! `robofly sweep`: a maneuver sweep against the built-in simulated rig, over real ROS 2
 //! topics (in a private network namespace), recorded as a rosbag2 folder and reported.
+//!
+//! SIGINT and SIGTERM end the sweep in order: the wings are parked smoothly, the bag is
+//! finished, the report of the complete conditions is written, and the command exits with
+//! 130 (SIGINT) or 143 (SIGTERM); `--resume DIR` then runs only what is missing.
 
 use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use crate::cli::SweepArgs;
-use crate::sweep::{SweepConfig, run as run_sweep};
+use crate::sweep::{SweepPlan, SweepRun};
 use crate::transport::TransportKind;
+use crate::transport::ros2::NetworkConfig;
+
+/// Why a sweep ended unsuccessfully, with the exit code it maps to.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepFailure {
+    /// A signal stopped the sweep.
+    #[error(
+        "interrupted by signal {signal}: {done} of {total} conditions complete; the bag and a partial report are in {dir}; continue with `robofly sweep --resume {dir}`"
+    )]
+    Interrupted {
+        /// Signal number.
+        signal: i32,
+        /// Complete conditions.
+        done: usize,
+        /// All conditions.
+        total: usize,
+        /// Run folder.
+        dir: String,
+    },
+}
+
+impl SweepFailure {
+    /// The process exit code (128 + signal number).
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            SweepFailure::Interrupted { signal, .. } => (128 + signal).clamp(1, 255) as u8,
+        }
+    }
+}
 
 /// Run `robofly sweep`.
 pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
-    let cfg = SweepConfig::load(&args.sweep)?;
-    if cfg.transport_kind().map_err(anyhow::Error::msg)? == TransportKind::Ros2
-        && !args.host_network
-        && !crate::netns::is_isolated()
-    {
+    // Everything about the inputs is checked before anything moves or any folder is made.
+    let plan = match &args.resume {
+        Some(dir) => SweepPlan::load_run_dir(dir)?,
+        None => SweepPlan::load(&args.sweep)?,
+    };
+    let kind = plan.cfg.transport_kind().map_err(anyhow::Error::msg)?;
+    if kind == TransportKind::Ros2 && !args.host_network && !crate::netns::is_isolated() {
         // Replaces this process on success.
         crate::netns::reexec_isolated()?;
     }
-    let out = match &args.out {
-        Some(o) => o.clone(),
+    let net = NetworkConfig::from_env()?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let signal = Arc::new(AtomicUsize::new(0));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register_usize(sig, signal.clone(), sig as usize)?;
+        signal_hook::flag::register(sig, stop.clone())?;
+    }
+    let mut run = match &args.resume {
+        Some(dir) => SweepRun::resume(dir)?,
         None => {
-            let secs = std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0, |d| d.as_secs());
-            PathBuf::from("runs").join(format!("{}-{secs}", cfg.name))
+            let out = match &args.out {
+                Some(o) => o.clone(),
+                None => PathBuf::from("runs").join(format!(
+                    "{}-{}",
+                    plan.cfg.name,
+                    std::time::SystemTime::now()
+                        .duration_since(std::time::UNIX_EPOCH)
+                        .map_or(0, |d| d.as_secs())
+                )),
+            };
+            SweepRun::create(plan, &out)?
         }
     };
-    let o = run_sweep(&cfg, &args.sweep, &out)?;
+    let pending = run.pending().len();
+    eprintln!(
+        "sweep `{}`: {} conditions, {} to run → {}",
+        run.plan().cfg.name,
+        run.plan().conditions.len(),
+        pending,
+        run.out_dir().display()
+    );
+    let ex = run.execute(net, &stop);
+    let o = run.finish(ex)?;
     println!("{}", std::fs::read_to_string(o.out_dir.join("report.md"))?);
     println!(
-        "sweep done: {} conditions, robot {:.4} Hz, {} wrench samples, {} underruns → {}",
+        "sweep {}: {} of {} conditions, robot {:.4} Hz, {} wrench samples, {} rig faults → {}",
+        if o.is_clean() { "done" } else { "ended" },
         o.results.len(),
+        o.total,
         o.robot_frequency_hz,
         o.samples,
         o.underruns,
         o.out_dir.display()
     );
+    if o.interrupted {
+        return Err(SweepFailure::Interrupted {
+            signal: signal.load(Ordering::Relaxed) as i32,
+            done: o.results.len(),
+            total: o.total,
+            dir: o.out_dir.display().to_string(),
+        }
+        .into());
+    }
+    if let Some(e) = &o.error {
+        anyhow::bail!(
+            "{e}\n{} of {} conditions complete; the bag and a partial report are in {}; continue with `robofly sweep --resume {}`",
+            o.results.len(),
+            o.total,
+            o.out_dir.display(),
+            o.out_dir.display()
+        );
+    }
     anyhow::ensure!(
         o.underruns == 0,
-        "the rig reported {} look-ahead underrun(s)",
+        "the rig reported {} fault(s) (look-ahead underrun or silent controller)",
         o.underruns
     );
+    if o.disturbances.any() {
+        anyhow::bail!(
+            "the stream was disturbed: the rig refused {} setpoint chunk(s) from foreign writer(s) [{}] and the controller ignored {} message(s) from writers that are not the rig; the results are not trustworthy",
+            o.disturbances.rig_foreign_chunks,
+            o.disturbances.rig_foreign_writers,
+            o.disturbances.foreign_messages
+        );
+    }
     Ok(())
 }

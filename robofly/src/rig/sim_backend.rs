@@ -3,8 +3,7 @@
 //! simulated encoders (actual joint states), the simulated F/T transducer and the actuator
 //! flags.
 
-use crate::controller::JointSetpoint;
-use crate::rig_node::{RigBackend, RigSample};
+use super::{JointSetpoint, RigBackend, RigSample};
 use kinematics::wingbeat::{Angle, PerAngle, PerWing, Wing};
 use sim_rig::config::RigConfig;
 use sim_rig::motor_map::Commands;
@@ -16,6 +15,7 @@ pub const TARE_SAMPLES: usize = 100;
 /// The simulated rig as a backend of the rig node.
 #[derive(Debug, Clone)]
 pub struct SimRigBackend {
+    cfg: RigConfig,
     rig: Rig,
     last_cmd: Commands,
     last: RigSample,
@@ -30,7 +30,8 @@ impl SimRigBackend {
     /// Build the simulated rig from `cfg` with sensor noise seed `seed`.
     pub fn new(cfg: RigConfig, seed: u64) -> Result<Self, RigError> {
         Ok(SimRigBackend {
-            rig: Rig::new(cfg, seed)?,
+            rig: Rig::new(cfg.clone(), seed)?,
+            cfg,
             last_cmd: Commands::default(),
             last: RigSample::default(),
             refused_setpoints: 0,
@@ -103,6 +104,20 @@ impl RigBackend for SimRigBackend {
         }
         self.last = s;
         s
+    }
+
+    fn reset(&mut self, seed: u64) -> bool {
+        // The configuration was accepted by `new`, so building it again cannot fail; if it
+        // did, the rig would keep its state and say so.
+        match Rig::new(self.cfg.clone(), seed) {
+            Ok(rig) => {
+                self.rig = rig;
+                self.last_cmd = Commands::default();
+                self.last = RigSample::default();
+                true
+            }
+            Err(_) => false,
+        }
     }
 
     fn tare(&mut self) {

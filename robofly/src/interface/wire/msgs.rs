@@ -224,6 +224,41 @@ pub struct TriggerResponse {
 }
 ros_message!(TriggerResponse, "std_srvs", "Trigger_Response");
 
+/// `robofly_msgs/srv/BeginSegment` request (`msg/robofly_msgs/srv/BeginSegment.srv`): the
+/// controller announces the next segment of its setpoint stream.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct BeginSegmentRequest {
+    /// Session token of the run.
+    pub session: String,
+    /// Writer id (32 hex digits) of the controller's setpoint publisher.
+    pub controller_writer: String,
+    /// Segment index within the session.
+    pub index: u32,
+    /// Seed of the segment's random streams (simulated rig).
+    pub seed: u64,
+    /// Rig time of the segment's first sample.
+    pub start: Time,
+    /// Start the segment from a fresh simulator state (lock-step).
+    pub reset: bool,
+}
+ros_message!(BeginSegmentRequest, "robofly_msgs", "BeginSegment_Request");
+
+/// `robofly_msgs/srv/BeginSegment` response.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct BeginSegmentResponse {
+    /// Whether the rig accepted the segment.
+    pub success: bool,
+    /// What happened, or why not.
+    pub message: String,
+    /// Writer ids of the rig's publishers: wrench_batch, joint_states, diagnostics, wrench.
+    pub rig_writers: Vec<String>,
+}
+ros_message!(
+    BeginSegmentResponse,
+    "robofly_msgs",
+    "BeginSegment_Response"
+);
+
 /// `robofly_msgs/msg/WrenchBatch`: consecutive F/T samples in one message, for high rates.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct WrenchBatch {

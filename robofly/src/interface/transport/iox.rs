@@ -10,7 +10,10 @@
 //! 4 publishers, 16 subscribers, subscriber buffer ≤ [`MAX_BUFFER`] samples, safe overflow
 //! (a full subscriber queue drops its oldest sample, like a DDS KeepLast reader).
 
-use super::{Qos, RawBus, RawPublisher, RawSubscriber, RawTransport, Reliability, TransportError};
+use super::{
+    Qos, RawBus, RawPublisher, RawSample, RawSubscriber, RawTransport, Reliability, TransportError,
+    WriterId,
+};
 use iceoryx2::port::publisher::Publisher as IoxPublisher;
 use iceoryx2::port::subscriber::Subscriber as IoxSubscriber;
 use iceoryx2::prelude::*;
@@ -30,7 +33,7 @@ pub type IoxTransport = RawTransport<IoxParticipant>;
 /// One iceoryx2 node.
 pub struct IoxParticipant {
     node: Arc<Node<Svc>>,
-    services: HashMap<String, PubSubFactory<Svc, [u8], ()>>,
+    services: HashMap<String, Arc<PubSubFactory<Svc, [u8], ()>>>,
 }
 
 impl IoxTransport {
@@ -60,7 +63,10 @@ fn service_name(topic: &str) -> &str {
 }
 
 impl IoxParticipant {
-    fn service(&mut self, topic: &str) -> Result<&PubSubFactory<Svc, [u8], ()>, TransportError> {
+    fn service(
+        &mut self,
+        topic: &str,
+    ) -> Result<Arc<PubSubFactory<Svc, [u8], ()>>, TransportError> {
         if !self.services.contains_key(topic) {
             let err = |detail: String| TransportError::Create {
                 transport: "iceoryx2",
@@ -80,11 +86,12 @@ impl IoxParticipant {
                 .enable_safe_overflow(true)
                 .open_or_create()
                 .map_err(|e| err(format!("{e:?}")))?;
-            self.services.insert(topic.to_string(), svc);
+            self.services.insert(topic.to_string(), Arc::new(svc));
         }
         // Inserted just above when absent.
         self.services
             .get(topic)
+            .cloned()
             .ok_or_else(|| TransportError::Create {
                 transport: "iceoryx2",
                 what: "service",
@@ -97,10 +104,20 @@ impl IoxParticipant {
 struct Pub {
     topic: String,
     publisher: IoxPublisher<Svc, [u8], ()>,
+    service: Arc<PubSubFactory<Svc, [u8], ()>>,
+    /// Samples the middleware reported as delivered to no subscriber although one was
+    /// matched (an overflow); counted, and an error for reliable topics.
+    reliable: bool,
     _node: Arc<Node<Svc>>,
 }
 
 impl RawPublisher for Pub {
+    fn id(&self) -> WriterId {
+        WriterId(self.publisher.id().value().to_be_bytes())
+    }
+    fn matched(&self) -> usize {
+        self.service.dynamic_config().number_of_subscribers()
+    }
     fn send(&mut self, payload: &[u8]) -> Result<(), TransportError> {
         let err = |detail: String| TransportError::Send {
             transport: "iceoryx2",
@@ -112,7 +129,13 @@ impl RawPublisher for Pub {
             .loan_slice_uninit(payload.len())
             .map_err(|e| err(format!("{e:?}")))?;
         let sample = sample.write_from_slice(payload);
-        sample.send().map_err(|e| err(format!("{e:?}")))?;
+        let expected = if self.reliable { self.matched() } else { 0 };
+        let delivered = sample.send().map_err(|e| err(format!("{e:?}")))?;
+        if delivered < expected {
+            return Err(err(format!(
+                "delivered to {delivered} of {expected} subscribers (reliable topic)"
+            )));
+        }
         Ok(())
     }
 }
@@ -120,13 +143,20 @@ impl RawPublisher for Pub {
 struct Sub {
     topic: String,
     subscriber: IoxSubscriber<Svc, [u8], ()>,
+    service: Arc<PubSubFactory<Svc, [u8], ()>>,
     _node: Arc<Node<Svc>>,
 }
 
 impl RawSubscriber for Sub {
-    fn try_recv(&mut self) -> Result<Option<Vec<u8>>, TransportError> {
+    fn matched(&self) -> usize {
+        self.service.dynamic_config().number_of_publishers()
+    }
+    fn try_recv(&mut self) -> Result<Option<RawSample>, TransportError> {
         match self.subscriber.receive() {
-            Ok(Some(sample)) => Ok(Some(sample.payload().to_vec())),
+            Ok(Some(sample)) => Ok(Some((
+                sample.payload().to_vec(),
+                WriterId(sample.header().publisher_id().value().to_be_bytes()),
+            ))),
             Ok(None) => Ok(None),
             Err(e) => Err(TransportError::Receive {
                 transport: "iceoryx2",
@@ -167,6 +197,8 @@ impl RawBus for IoxParticipant {
         Ok(Box::new(Pub {
             topic: topic.into(),
             publisher,
+            service: svc.clone(),
+            reliable: qos.reliability == Reliability::Reliable,
             _node: node,
         }))
     }
@@ -190,6 +222,7 @@ impl RawBus for IoxParticipant {
         Ok(Box::new(Sub {
             topic: topic.into(),
             subscriber,
+            service: svc.clone(),
             _node: node,
         }))
     }

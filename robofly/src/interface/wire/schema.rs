@@ -44,15 +44,15 @@ const DEFINITIONS: &[(&str, &str)] = &[
     ("rosgraph_msgs/Clock", "builtin_interfaces/Time clock\n"),
     (
         "robofly_msgs/WrenchBatch",
-        include_str!("../../../msg/robofly_msgs/msg/WrenchBatch.msg"),
+        include_str!("../../../../msg/robofly_msgs/msg/WrenchBatch.msg"),
     ),
     (
         "robofly_msgs/ActuatorPoint",
-        include_str!("../../../msg/robofly_msgs/msg/ActuatorPoint.msg"),
+        include_str!("../../../../msg/robofly_msgs/msg/ActuatorPoint.msg"),
     ),
     (
         "robofly_msgs/ActuatorTrajectory",
-        include_str!("../../../msg/robofly_msgs/msg/ActuatorTrajectory.msg"),
+        include_str!("../../../../msg/robofly_msgs/msg/ActuatorTrajectory.msg"),
     ),
 ];
 

@@ -23,6 +23,11 @@ pub const TARE: &str = "/robofly/rig/tare";
 pub const PARK: &str = "/robofly/rig/park";
 /// `std_srvs/srv/Trigger`: emergency stop (fast stop, then refuse setpoints).
 pub const EMERGENCY_STOP: &str = "/robofly/rig/emergency_stop";
+/// `robofly_msgs/srv/BeginSegment`: the controller announces the next segment of its stream
+/// and binds the rig to its setpoint writer.
+pub const BEGIN_SEGMENT: &str = "/robofly/rig/begin_segment";
+/// Service type of [`BEGIN_SEGMENT`].
+pub const BEGIN_SEGMENT_TYPE: &str = "robofly_msgs/srv/BeginSegment";
 /// Service type of the three rig services.
 pub const TRIGGER: &str = "std_srvs/srv/Trigger";
 /// F/T sensor frame.

@@ -8,15 +8,19 @@
 
 use super::{
     Durability, Publisher, Qos, Reliability, RequestId, RequestIdInner, ServiceClient,
-    ServiceServer, Subscriber, Transport, TransportError, check_name,
+    ServiceServer, Subscriber, Transport, TransportError, WriterId, check_name,
 };
 use crate::wire::RosMessage;
 use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
+use ros2_client::dds::rustdds::{
+    DomainParticipant, DomainParticipantBuilder, QosPolicies, RTPSEntity, TopicKind, no_key,
+};
 use ros2_client::{
     Context, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile, ServiceMapping,
     ServiceTypeName, qos,
 };
 use std::net::{IpAddr, Ipv4Addr};
+use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 /// Where DDS may talk.
@@ -86,8 +90,19 @@ impl NetworkConfig {
 
 /// The ROS 2 [`Transport`]: one DDS participant + one node.
 pub struct Ros2Transport {
-    node: Node,
+    net: NetworkConfig,
+    node: Arc<Mutex<Node>>,
     spinner: Option<std::thread::JoinHandle<()>>,
+}
+
+fn lock(node: &Mutex<Node>) -> MutexGuard<'_, Node> {
+    // A poisoned lock only means another thread panicked while holding it; the node's own
+    // state is behind its own locks.
+    node.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn gid_writer_id(gid: ros2_client::gid::Gid) -> WriterId {
+    WriterId(gid.to_bytes16())
 }
 
 fn create_err(what: &'static str, name: &str, detail: impl std::fmt::Debug) -> TransportError {
@@ -101,20 +116,11 @@ fn create_err(what: &'static str, name: &str, detail: impl std::fmt::Debug) -> T
 
 impl Ros2Transport {
     /// Create a participant and a node `/robofly/<node_name>` with `net`.
+    ///
+    /// ros2-client reads `ROS_DISTRO` and warns when it is unset; `robofly`'s `main` sets it
+    /// once before any thread starts ([`set_ros_distro_before_threads`]).
     pub fn create(node_name: &str, net: NetworkConfig) -> Result<Self, TransportError> {
-        if std::env::var_os("ROS_DISTRO").is_none() {
-            // ros2-client compares ROS_DISTRO with the distribution it was built for.
-            // SAFETY: set once before any DDS thread of this participant exists; the
-            // variable is only read by ros2-client.
-            unsafe { std::env::set_var("ROS_DISTRO", "jazzy") };
-        }
-        let mut builder = ros2_client::dds::rustdds::DomainParticipantBuilder::new(net.domain_id);
-        if net.localhost_only {
-            builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
-        }
-        let dp = builder
-            .build()
-            .map_err(|e| create_err("participant", node_name, e))?;
+        let dp = participant(net, node_name)?;
         let ctx = Context::from_domain_participant(dp)
             .map_err(|e| create_err("context", node_name, e))?;
         let name =
@@ -133,7 +139,8 @@ impl Ros2Transport {
             })
             .map_err(|e| create_err("spinner thread", node_name, e))?;
         Ok(Ros2Transport {
-            node,
+            net,
+            node: Arc::new(Mutex::new(node)),
             spinner: Some(handle),
         })
     }
@@ -141,10 +148,77 @@ impl Ros2Transport {
 
 impl Drop for Ros2Transport {
     fn drop(&mut self) {
-        self.node.stop_spinner();
+        lock(&self.node).stop_spinner();
         if let Some(h) = self.spinner.take() {
             let _ = h.join();
         }
+    }
+}
+
+fn participant(net: NetworkConfig, name: &str) -> Result<DomainParticipant, TransportError> {
+    let mut builder = DomainParticipantBuilder::new(net.domain_id);
+    if net.localhost_only {
+        builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
+    }
+    builder
+        .build()
+        .map_err(|e| create_err("participant", name, e))
+}
+
+/// `/clock` (`rosgraph_msgs/msg/Clock`, DDS topic `rt/clock`) from a DDS participant without
+/// a ROS node: ros2-client's spinner reads `/clock` as `builtin_interfaces/msg/Time`, and one
+/// participant offering both types is an inconsistent topic in DDS discovery.
+struct ClockWriter {
+    writer: no_key::DataWriter<crate::wire::Clock>,
+    _participant: DomainParticipant,
+}
+
+impl ClockWriter {
+    fn create(net: NetworkConfig, q: Qos) -> Result<Self, TransportError> {
+        use crate::wire::RosMessage as _;
+        let dp = participant(net, "clock")?;
+        let qos: QosPolicies = qos_profile(q).into();
+        let topic = dp
+            .create_topic(
+                "rt/clock".into(),
+                crate::wire::Clock::dds_type_name(),
+                &qos,
+                TopicKind::NoKey,
+            )
+            .map_err(|e| create_err("topic", "/clock", e))?;
+        let publisher = dp
+            .create_publisher(&qos)
+            .map_err(|e| create_err("publisher", "/clock", e))?;
+        let writer = publisher
+            .create_datawriter_no_key_cdr::<crate::wire::Clock>(&topic, None)
+            .map_err(|e| create_err("writer", "/clock", e))?;
+        Ok(ClockWriter {
+            writer,
+            _participant: dp,
+        })
+    }
+}
+
+impl Publisher<crate::wire::Clock> for ClockWriter {
+    fn publish(&mut self, msg: &crate::wire::Clock) -> Result<(), TransportError> {
+        self.writer
+            .write(*msg, None)
+            .map_err(|e| TransportError::Send {
+                transport: "ros2",
+                topic: "/clock".into(),
+                detail: format!("{e:?}"),
+            })
+    }
+    fn id(&self) -> WriterId {
+        WriterId(self.writer.guid().to_bytes())
+    }
+    fn matched(&self) -> usize {
+        // Readers of `rt/clock` discovered on the domain (rustdds offers no per-writer count).
+        self._participant
+            .discovered_readers()
+            .iter()
+            .filter(|r| r.subscription_topic_data.topic_name == "rt/clock")
+            .count()
     }
 }
 
@@ -184,11 +258,31 @@ fn srv_type_name(srv_type: &str) -> Result<ServiceTypeName, TransportError> {
     }
 }
 
+/// Set `ROS_DISTRO=jazzy` (the distribution ros2-client is built for) if it is unset.
+///
+/// # Safety
+/// Call it only while the process has a single thread (at the top of `main`, or in a test
+/// process before any thread is spawned): changing the environment while another thread reads
+/// it is undefined behaviour.
+pub unsafe fn set_ros_distro_before_threads() {
+    if std::env::var_os("ROS_DISTRO").is_none() {
+        // SAFETY: the caller guarantees that no other thread exists.
+        unsafe { std::env::set_var("ROS_DISTRO", "jazzy") };
+    }
+}
+
 struct RosPub<M: RosMessage> {
     topic: String,
     publisher: ros2_client::Publisher<M>,
+    node: Arc<Mutex<Node>>,
 }
 impl<M: RosMessage> Publisher<M> for RosPub<M> {
+    fn id(&self) -> WriterId {
+        gid_writer_id(self.publisher.gid())
+    }
+    fn matched(&self) -> usize {
+        self.publisher.get_subscription_count(&lock(&self.node))
+    }
     fn publish(&mut self, msg: &M) -> Result<(), TransportError> {
         self.publisher.publish(msg.clone()).map_err(|e| match e {
             ros2_client::WriteError::WouldBlock { .. } => TransportError::WouldBlock {
@@ -209,6 +303,7 @@ struct RosSub<M: RosMessage> {
     sub: ros2_client::Subscription<M>,
     poll: Poll,
     events: Events,
+    node: Arc<Mutex<Node>>,
 }
 impl<M: RosMessage> RosSub<M> {
     fn err(&self, e: impl std::fmt::Debug) -> TransportError {
@@ -220,17 +315,23 @@ impl<M: RosMessage> RosSub<M> {
     }
 }
 impl<M: RosMessage> Subscriber<M> for RosSub<M> {
-    fn try_recv(&mut self) -> Result<Option<M>, TransportError> {
+    fn matched(&self) -> usize {
+        self.sub.get_publisher_count(&lock(&self.node))
+    }
+    fn try_recv_from(&mut self) -> Result<Option<(M, WriterId)>, TransportError> {
         match self.sub.take() {
-            Ok(Some((m, _info))) => Ok(Some(m)),
+            Ok(Some((m, info))) => Ok(Some((m, gid_writer_id(info.publisher_gid())))),
             Ok(None) => Ok(None),
             Err(e) => Err(self.err(e)),
         }
     }
-    fn recv_timeout(&mut self, timeout: Duration) -> Result<Option<M>, TransportError> {
+    fn recv_timeout_from(
+        &mut self,
+        timeout: Duration,
+    ) -> Result<Option<(M, WriterId)>, TransportError> {
         let deadline = Instant::now() + timeout;
         loop {
-            if let Some(m) = self.try_recv()? {
+            if let Some(m) = self.try_recv_from()? {
                 return Ok(Some(m));
             }
             let left = deadline.saturating_duration_since(Instant::now());
@@ -280,8 +381,36 @@ impl<Req: RosMessage, Resp: RosMessage> ServiceServer<Req, Resp> for RosServer<R
 struct RosClient<Req: RosMessage, Resp: RosMessage> {
     name: String,
     client: ros2_client::Client<Req, Resp>,
+    node: Arc<Mutex<Node>>,
 }
+
+/// A future that completes after `d` (a sleeping helper thread fires it).
+fn timer(d: Duration) -> impl std::future::Future<Output = ()> {
+    let (tx, rx) = futures::channel::oneshot::channel::<()>();
+    let spawned = std::thread::Builder::new()
+        .name("ros2-timer".into())
+        .spawn(move || {
+            std::thread::sleep(d);
+            let _ = tx.send(());
+        })
+        .is_ok();
+    async move {
+        if spawned {
+            let _ = rx.await;
+        }
+    }
+}
+
 impl<Req: RosMessage, Resp: RosMessage> ServiceClient<Req, Resp> for RosClient<Req, Resp> {
+    fn wait_ready(&mut self, timeout: Duration) -> bool {
+        let node = lock(&self.node);
+        let ready = std::pin::pin!(self.client.wait_for_service(&node));
+        let expired = std::pin::pin!(timer(timeout));
+        matches!(
+            futures::executor::block_on(futures::future::select(ready, expired)),
+            futures::future::Either::Left(_)
+        )
+    }
     fn call(&mut self, request: Req, timeout: Duration) -> Result<Resp, TransportError> {
         let err = |detail: String| TransportError::Send {
             transport: "ros2",
@@ -322,17 +451,17 @@ impl Transport for Ros2Transport {
     ) -> Result<Box<dyn Publisher<M>>, TransportError> {
         let name = split_name(topic)?;
         let profile = qos_profile(qos);
-        let t = self
-            .node
+        let mut node = lock(&self.node);
+        let t = node
             .create_topic(&name, MessageTypeName::new(M::PACKAGE, M::NAME), &profile)
             .map_err(|e| create_err("topic", topic, e))?;
-        let publisher = self
-            .node
+        let publisher = node
             .create_publisher::<M>(&t, Some(profile))
             .map_err(|e| create_err("publisher", topic, e))?;
         Ok(Box::new(RosPub {
             topic: topic.into(),
             publisher,
+            node: self.node.clone(),
         }))
     }
     fn subscriber<M: RosMessage>(
@@ -342,12 +471,11 @@ impl Transport for Ros2Transport {
     ) -> Result<Box<dyn Subscriber<M>>, TransportError> {
         let name = split_name(topic)?;
         let profile = qos_profile(qos);
-        let t = self
-            .node
+        let mut node = lock(&self.node);
+        let t = node
             .create_topic(&name, MessageTypeName::new(M::PACKAGE, M::NAME), &profile)
             .map_err(|e| create_err("topic", topic, e))?;
-        let mut sub = self
-            .node
+        let mut sub = node
             .create_subscription::<M>(&t, Some(profile))
             .map_err(|e| create_err("subscription", topic, e))?;
         let poll = Poll::new().map_err(|e| create_err("poll", topic, e))?;
@@ -359,6 +487,7 @@ impl Transport for Ros2Transport {
             sub,
             poll,
             events: Events::with_capacity(16),
+            node: self.node.clone(),
         }))
     }
     fn service_server<Req: RosMessage, Resp: RosMessage>(
@@ -369,8 +498,7 @@ impl Transport for Ros2Transport {
         let n = split_name(name)?;
         let ty = srv_type_name(srv_type)?;
         let q = qos_profile(Qos::reliable(10));
-        let server = self
-            .node
+        let server = lock(&self.node)
             .create_server::<Req, Resp>(ServiceMapping::Enhanced, &n, &ty, q.clone(), q)
             .map_err(|e| create_err("service server", name, e))?;
         Ok(Box::new(RosServer {
@@ -386,20 +514,26 @@ impl Transport for Ros2Transport {
         let n = split_name(name)?;
         let ty = srv_type_name(srv_type)?;
         let q = qos_profile(Qos::reliable(10));
-        let client = self
-            .node
+        let client = lock(&self.node)
             .create_client::<Req, Resp>(ServiceMapping::Enhanced, &n, &ty, q.clone(), q)
             .map_err(|e| create_err("service client", name, e))?;
         Ok(Box::new(RosClient {
             name: name.into(),
             client,
+            node: self.node.clone(),
         }))
     }
+    fn clock_publisher(
+        &mut self,
+        qos: Qos,
+    ) -> Result<Box<dyn Publisher<crate::wire::Clock>>, TransportError> {
+        Ok(Box::new(ClockWriter::create(self.net, qos)?))
+    }
     fn subscriber_count(&self, topic: &str) -> usize {
-        self.node.subscription_count(topic)
+        lock(&self.node).subscription_count(topic)
     }
     fn publisher_count(&self, topic: &str) -> usize {
-        self.node.publisher_count(topic)
+        lock(&self.node).publisher_count(topic)
     }
 }
 

@@ -3,13 +3,16 @@
 //! for both reliabilities — as DDS does for a KeepLast reader); TransientLocal topics keep
 //! the last `depth` samples for late joiners.
 
-use super::{Durability, Qos, RawBus, RawPublisher, RawSubscriber, RawTransport, TransportError};
+use super::{
+    Durability, Qos, RawBus, RawPublisher, RawSample, RawSubscriber, RawTransport, TransportError,
+    WriterId,
+};
 use std::collections::{HashMap, VecDeque};
 use std::sync::{Arc, Condvar, Mutex, Weak};
 use std::time::{Duration, Instant};
 
 struct Queue {
-    items: Mutex<VecDeque<Vec<u8>>>,
+    items: Mutex<VecDeque<RawSample>>,
     ready: Condvar,
     depth: usize,
 }
@@ -18,7 +21,7 @@ struct Queue {
 struct TopicState {
     subscribers: Vec<Weak<Queue>>,
     publishers: usize,
-    latched: VecDeque<Vec<u8>>,
+    latched: VecDeque<RawSample>,
     latched_depth: usize,
 }
 
@@ -26,6 +29,7 @@ struct TopicState {
 #[derive(Clone, Default)]
 pub struct MemoryBus {
     topics: Arc<Mutex<HashMap<String, TopicState>>>,
+    next_writer: Arc<std::sync::atomic::AtomicU64>,
 }
 
 impl MemoryBus {
@@ -56,11 +60,27 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
+fn live_subscribers(bus: &MemoryBus, topic: &str) -> usize {
+    lock(&bus.topics).get(topic).map_or(0, |st| {
+        st.subscribers
+            .iter()
+            .filter(|w| w.strong_count() > 0)
+            .count()
+    })
+}
+
 struct MemPub {
     bus: MemoryBus,
     topic: String,
+    id: WriterId,
 }
 impl RawPublisher for MemPub {
+    fn id(&self) -> WriterId {
+        self.id
+    }
+    fn matched(&self) -> usize {
+        live_subscribers(&self.bus, &self.topic)
+    }
     fn send(&mut self, payload: &[u8]) -> Result<(), TransportError> {
         let mut topics = lock(&self.bus.topics);
         let st = topics.entry(self.topic.clone()).or_default();
@@ -70,14 +90,14 @@ impl RawPublisher for MemPub {
             if items.len() >= q.depth {
                 items.pop_front();
             }
-            items.push_back(payload.to_vec());
+            items.push_back((payload.to_vec(), self.id));
             q.ready.notify_one();
         }
         if st.latched_depth > 0 {
             if st.latched.len() >= st.latched_depth {
                 st.latched.pop_front();
             }
-            st.latched.push_back(payload.to_vec());
+            st.latched.push_back((payload.to_vec(), self.id));
         }
         Ok(())
     }
@@ -93,12 +113,19 @@ impl Drop for MemPub {
 
 struct MemSub {
     queue: Arc<Queue>,
+    bus: MemoryBus,
+    topic: String,
 }
 impl RawSubscriber for MemSub {
-    fn try_recv(&mut self) -> Result<Option<Vec<u8>>, TransportError> {
+    fn try_recv(&mut self) -> Result<Option<RawSample>, TransportError> {
         Ok(lock(&self.queue.items).pop_front())
     }
-    fn recv_timeout(&mut self, timeout: Duration) -> Result<Option<Vec<u8>>, TransportError> {
+    fn matched(&self) -> usize {
+        lock(&self.bus.topics)
+            .get(&self.topic)
+            .map_or(0, |st| st.publishers)
+    }
+    fn recv_timeout(&mut self, timeout: Duration) -> Result<Option<RawSample>, TransportError> {
         let deadline = Instant::now() + timeout;
         let mut items = lock(&self.queue.items);
         loop {
@@ -134,9 +161,17 @@ impl RawBus for MemoryParticipant {
         if qos.durability == Durability::TransientLocal {
             st.latched_depth = st.latched_depth.max(qos.depth as usize);
         }
+        let n = self
+            .bus
+            .next_writer
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+            + 1;
+        let mut id = [0u8; 16];
+        id[8..].copy_from_slice(&n.to_be_bytes());
         Ok(Box::new(MemPub {
             bus: self.bus.clone(),
             topic: topic.to_string(),
+            id: WriterId(id),
         }))
     }
     fn raw_subscriber(
@@ -158,15 +193,14 @@ impl RawBus for MemoryParticipant {
             depth,
         });
         st.subscribers.push(Arc::downgrade(&queue));
-        Ok(Box::new(MemSub { queue }))
+        Ok(Box::new(MemSub {
+            queue,
+            bus: self.bus.clone(),
+            topic: topic.to_string(),
+        }))
     }
     fn raw_subscriber_count(&self, topic: &str) -> usize {
-        lock(&self.bus.topics).get(topic).map_or(0, |st| {
-            st.subscribers
-                .iter()
-                .filter(|w| w.strong_count() > 0)
-                .count()
-        })
+        live_subscribers(&self.bus, topic)
     }
     fn raw_publisher_count(&self, topic: &str) -> usize {
         lock(&self.bus.topics)

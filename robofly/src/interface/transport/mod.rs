@@ -11,7 +11,7 @@ pub mod iox;
 pub mod memory;
 pub mod ros2;
 
-use crate::wire::{self, RosMessage};
+use crate::wire::{self, Clock, RosMessage};
 use std::time::{Duration, Instant};
 
 /// Which middleware a node uses (config/CLI choice).
@@ -159,18 +159,72 @@ pub enum TransportError {
     Wire(#[from] wire::WireError),
 }
 
+/// Identity of one writer (publisher) on the graph: the DDS GUID of a ROS 2 publisher, the
+/// iceoryx2 unique publisher id, or the in-memory bus's counter. Subscribers report it with
+/// every message, so that a node can accept messages from one writer only.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
+pub struct WriterId(pub [u8; 16]);
+
+impl WriterId {
+    /// The id as 32 hexadecimal digits (as in diagnostics and reports).
+    pub fn hex(&self) -> String {
+        self.0.iter().map(|b| format!("{b:02x}")).collect()
+    }
+    /// Parse 32 hexadecimal digits.
+    pub fn from_hex(s: &str) -> Option<Self> {
+        if s.len() != 32 || !s.is_ascii() {
+            return None;
+        }
+        let mut out = [0u8; 16];
+        for (i, b) in out.iter_mut().enumerate() {
+            *b = u8::from_str_radix(&s[2 * i..2 * i + 2], 16).ok()?;
+        }
+        Some(WriterId(out))
+    }
+}
+
+impl std::fmt::Debug for WriterId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "WriterId({})", self.hex())
+    }
+}
+
+impl std::fmt::Display for WriterId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.hex())
+    }
+}
+
 /// Publishes messages of type `M` on one topic.
 pub trait Publisher<M>: Send {
     /// Publish one message.
     fn publish(&mut self, msg: &M) -> Result<(), TransportError>;
+    /// This writer's identity, as its subscribers see it.
+    fn id(&self) -> WriterId;
+    /// Subscribers currently matched with this writer (so that a message published now
+    /// reaches them).
+    fn matched(&self) -> usize;
 }
 
 /// Receives messages of type `M` from one topic.
 pub trait Subscriber<M>: Send {
-    /// The next received message, if any, without waiting.
-    fn try_recv(&mut self) -> Result<Option<M>, TransportError>;
-    /// The next message, waiting at most `timeout`.
-    fn recv_timeout(&mut self, timeout: Duration) -> Result<Option<M>, TransportError>;
+    /// The next received message and the writer that sent it, without waiting.
+    fn try_recv_from(&mut self) -> Result<Option<(M, WriterId)>, TransportError>;
+    /// The next message and its writer, waiting at most `timeout`.
+    fn recv_timeout_from(
+        &mut self,
+        timeout: Duration,
+    ) -> Result<Option<(M, WriterId)>, TransportError>;
+    /// Writers currently matched with this reader.
+    fn matched(&self) -> usize;
+    /// The next received message, if any, without waiting (writer not reported).
+    fn try_recv(&mut self) -> Result<Option<M>, TransportError> {
+        Ok(self.try_recv_from()?.map(|(m, _)| m))
+    }
+    /// The next message, waiting at most `timeout` (writer not reported).
+    fn recv_timeout(&mut self, timeout: Duration) -> Result<Option<M>, TransportError> {
+        Ok(self.recv_timeout_from(timeout)?.map(|(m, _)| m))
+    }
 }
 
 /// Identifies one request at a service server.
@@ -195,6 +249,9 @@ pub trait ServiceServer<Req, Resp>: Send {
 pub trait ServiceClient<Req, Resp>: Send {
     /// Send `request` and wait at most `timeout` for the response.
     fn call(&mut self, request: Req, timeout: Duration) -> Result<Resp, TransportError>;
+    /// Wait until a server is matched with the request and reply topics (at most `timeout`);
+    /// returns whether it is.
+    fn wait_ready(&mut self, timeout: Duration) -> bool;
 }
 
 /// A middleware: creates publishers, subscribers and services. One value per participant.
@@ -225,6 +282,12 @@ pub trait Transport: Send {
         name: &str,
         srv_type: &str,
     ) -> Result<Box<dyn ServiceClient<Req, Resp>>, TransportError>;
+    /// The publisher of `/clock` (`rosgraph_msgs/msg/Clock`). The ROS 2 transport publishes
+    /// it from a participant of its own: ros2-client's node spinner subscribes to `/clock`
+    /// with another type name, which in the same participant is a topic-type conflict.
+    fn clock_publisher(&mut self, qos: Qos) -> Result<Box<dyn Publisher<Clock>>, TransportError> {
+        self.publisher::<Clock>(crate::interface::topics::CLOCK, qos)
+    }
     /// Number of subscribers matched on `topic` (any participant), as far as discovery knows.
     fn subscriber_count(&self, topic: &str) -> usize;
     /// Number of publishers matched on `topic`.
@@ -298,14 +361,23 @@ pub fn check_name(name: &str) -> Result<(), TransportError> {
 pub trait RawPublisher: Send {
     /// Send one payload.
     fn send(&mut self, payload: &[u8]) -> Result<(), TransportError>;
+    /// This writer's identity.
+    fn id(&self) -> WriterId;
+    /// Subscribers matched with this writer.
+    fn matched(&self) -> usize;
 }
+
+/// A received payload and the writer that sent it.
+pub type RawSample = (Vec<u8>, WriterId);
 
 /// Receives serialized payloads from one topic.
 pub trait RawSubscriber: Send {
     /// The next payload, without waiting.
-    fn try_recv(&mut self) -> Result<Option<Vec<u8>>, TransportError>;
+    fn try_recv(&mut self) -> Result<Option<RawSample>, TransportError>;
+    /// Writers matched with this reader.
+    fn matched(&self) -> usize;
     /// The next payload, waiting at most `timeout` (default: polling every 20 µs).
-    fn recv_timeout(&mut self, timeout: Duration) -> Result<Option<Vec<u8>>, TransportError> {
+    fn recv_timeout(&mut self, timeout: Duration) -> Result<Option<RawSample>, TransportError> {
         let deadline = Instant::now() + timeout;
         loop {
             if let Some(p) = self.try_recv()? {
@@ -364,23 +436,35 @@ impl<M: RosMessage> Publisher<M> for TypedPub<M> {
         let bytes = wire::encode(msg)?;
         self.raw.send(&bytes)
     }
+    fn id(&self) -> WriterId {
+        self.raw.id()
+    }
+    fn matched(&self) -> usize {
+        self.raw.matched()
+    }
 }
 struct TypedSub<M> {
     raw: Box<dyn RawSubscriber>,
     _m: std::marker::PhantomData<fn() -> M>,
 }
 impl<M: RosMessage> Subscriber<M> for TypedSub<M> {
-    fn try_recv(&mut self) -> Result<Option<M>, TransportError> {
+    fn try_recv_from(&mut self) -> Result<Option<(M, WriterId)>, TransportError> {
         match self.raw.try_recv()? {
-            Some(b) => Ok(Some(wire::decode(&b)?)),
+            Some((b, w)) => Ok(Some((wire::decode(&b)?, w))),
             None => Ok(None),
         }
     }
-    fn recv_timeout(&mut self, timeout: Duration) -> Result<Option<M>, TransportError> {
+    fn recv_timeout_from(
+        &mut self,
+        timeout: Duration,
+    ) -> Result<Option<(M, WriterId)>, TransportError> {
         match self.raw.recv_timeout(timeout)? {
-            Some(b) => Ok(Some(wire::decode(&b)?)),
+            Some((b, w)) => Ok(Some((wire::decode(&b)?, w))),
             None => Ok(None),
         }
+    }
+    fn matched(&self) -> usize {
+        self.raw.matched()
     }
 }
 
@@ -405,7 +489,7 @@ struct RawServer<Req, Resp> {
 }
 impl<Req: RosMessage, Resp: RosMessage> ServiceServer<Req, Resp> for RawServer<Req, Resp> {
     fn try_recv_request(&mut self) -> Result<Option<(RequestId, Req)>, TransportError> {
-        let Some(b) = self.requests.try_recv()? else {
+        let Some((b, _)) = self.requests.try_recv()? else {
             return Ok(None);
         };
         let (client, seq, body) = split_envelope(&b).ok_or_else(|| TransportError::Receive {
@@ -438,6 +522,16 @@ struct RawClient<Req, Resp> {
     _m: std::marker::PhantomData<fn(Req) -> Resp>,
 }
 impl<Req: RosMessage, Resp: RosMessage> ServiceClient<Req, Resp> for RawClient<Req, Resp> {
+    fn wait_ready(&mut self, timeout: Duration) -> bool {
+        let deadline = Instant::now() + timeout;
+        while self.requests.matched() == 0 || self.replies.matched() == 0 {
+            if Instant::now() >= deadline {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        true
+    }
     fn call(&mut self, request: Req, timeout: Duration) -> Result<Resp, TransportError> {
         self.seq += 1;
         let body = wire::encode(&request)?;
@@ -451,7 +545,7 @@ impl<Req: RosMessage, Resp: RosMessage> ServiceClient<Req, Resp> for RawClient<R
                     timeout,
                 });
             }
-            if let Some(b) = self.replies.recv_timeout(left)?
+            if let Some((b, _)) = self.replies.recv_timeout(left)?
                 && let Some((c, s, body)) = split_envelope(&b)
                 && c == self.id
                 && s == self.seq

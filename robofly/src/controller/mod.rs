@@ -1,0 +1,151 @@
+//! Controller side of the rig interface: wingbeat → robot time base → joint trajectory at
+//! the control rate ([`trajectory`]) → safety filter ([`safety`]) → actuator setpoints
+//! ([`motor_map`]) → planned points ([`plan`]) → streamed to the rig by a [`Controller`]
+//! ([`stream`]).
+//!
+//! A [`Controller`] holds one long-lived set of endpoints for a whole run. It streams in
+//! *segments*: each begins with the rig's `begin_segment` service (which binds the rig to this
+//! controller's setpoint writer and, in lock-step, resets the simulator to the segment's
+//! start time and seed), then keeps the setpoints it has sent `lookahead_s` ahead of the
+//! newest sample it has *received* from the rig. The loop is therefore clocked by the data
+//! path itself: the rig can never run further ahead of the recorder than the look-ahead, so
+//! no reliable queue overflows, and nothing depends on arrival times.
+
+pub mod motor_map;
+pub mod safety;
+pub mod stream;
+pub mod trajectory;
+
+pub use crate::interface::joint::{JOINTS, JointSetpoint};
+pub use motor_map::{LinearMotorMap, MotorMap, MotorMapError, RigMotorMap};
+pub use safety::{LimitKind, SafetyError, SafetyFilter, SafetyLimits};
+pub use stream::{Controller, Segment, SegmentReport, StreamConfig, StreamError};
+pub use trajectory::{
+    JointTrajectorySource, SegmentTrajectory, SineTrajectory, WingbeatTrajectory,
+};
+
+/// One planned control period: joint setpoint, stepper indices (steps), servo pulses (µs).
+pub type PlannedPoint = (JointSetpoint, Vec<i32>, Vec<f64>);
+
+/// Largest number of control periods one plan may hold (≈ 2.8 h at 1 kHz): a bound on memory
+/// that a mistyped duration or rate runs into with a clear error.
+pub const MAX_PLAN_POINTS: usize = 10_000_000;
+
+/// Build all setpoints of `duration_s` (s) of `source` at `control_rate_hz` (Hz), checked by
+/// the safety filter and mapped to actuators, before anything is sent: a refused setpoint
+/// refuses the whole plan.
+pub fn plan(
+    source: &dyn JointTrajectorySource,
+    limits: SafetyLimits,
+    map: &dyn MotorMap,
+    control_rate_hz: f64,
+    duration_s: f64,
+) -> Result<Vec<PlannedPoint>, StreamError> {
+    if !(control_rate_hz > 0.0 && control_rate_hz <= 1e5) {
+        return Err(StreamError::Config {
+            key: "control_rate_hz",
+            value: control_rate_hz,
+            reason: "must be in (0, 100000]",
+        });
+    }
+    if !(duration_s > 0.0 && duration_s.is_finite()) {
+        return Err(StreamError::Config {
+            key: "duration_s",
+            value: duration_s,
+            reason: "must be positive and finite",
+        });
+    }
+    let n_f = (duration_s * control_rate_hz).round() + 1.0;
+    if n_f > MAX_PLAN_POINTS as f64 {
+        return Err(StreamError::Config {
+            key: "duration_s",
+            value: duration_s,
+            reason: "the plan would exceed 10 000 000 control periods",
+        });
+    }
+    let n = n_f as usize;
+    let dt = 1.0 / control_rate_hz;
+    let mut filter = SafetyFilter::new(limits);
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        let t = i as f64 * dt;
+        let sp = source.sample(t);
+        filter.check(t, &sp)?;
+        let (st, sv) = map.actuators(&sp.position)?;
+        out.push((sp, st, sv));
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kinematics::wingbeat::Wingbeat;
+
+    #[test]
+    fn safety_filter_refuses_with_the_joint_named() {
+        let mut f = SafetyFilter::new(SafetyLimits::default());
+        let mut sp = JointSetpoint::default();
+        sp.position[2] = 1.0;
+        sp.position[5] = 1.0;
+        f.check(0.0, &sp).unwrap();
+        let mut bad = sp;
+        bad.position[4] = 1.0; // right_deviation 57° > 45°
+        let e = f.check(0.001, &bad).unwrap_err();
+        assert_eq!(e.joint, "right_deviation");
+        assert_eq!(e.kind, LimitKind::Position);
+        let mut jump = sp;
+        jump.position[0] = 0.5; // 0.5 rad in 1 ms = 500 rad/s
+        let e = f.check(0.001, &jump).unwrap_err();
+        assert_eq!((e.joint, e.kind), ("left_stroke", LimitKind::Rate));
+        let mut acc = sp;
+        acc.acceleration[3] = 1e4;
+        let e = f.check(0.001, &acc).unwrap_err();
+        assert_eq!(e.kind, LimitKind::Acceleration);
+        let mut nan = sp;
+        nan.velocity[1] = f64::NAN;
+        assert_eq!(f.check(0.001, &nan).unwrap_err().kind, LimitKind::NotFinite);
+    }
+
+    #[test]
+    fn plan_of_a_sinusoidal_wingbeat_passes_and_maps() {
+        let wb = Wingbeat::sinusoidal(1.0, 0.5);
+        let src = WingbeatTrajectory::new(&wb, 0.25);
+        let p = plan(
+            &src,
+            SafetyLimits::default(),
+            &LinearMotorMap::default(),
+            1000.0,
+            0.5,
+        )
+        .unwrap();
+        assert_eq!(p.len(), 501);
+        // At t = 0 the stroke is at +amp (start of the downstroke).
+        assert!((p[0].0.position[0] - 1.0).abs() < 1e-9);
+        assert_eq!(
+            p[0].1[0],
+            (1.0f64 * 3200.0 / std::f64::consts::TAU).round() as i32
+        );
+    }
+
+    #[test]
+    fn plan_refuses_a_too_fast_wingbeat_and_an_absurd_length() {
+        let wb = Wingbeat::sinusoidal(1.0, 0.5);
+        let src = WingbeatTrajectory::new(&wb, 5.0); // 20 rad/s stroke rate
+        let map = LinearMotorMap::default();
+        let e = plan(&src, SafetyLimits::default(), &map, 1000.0, 1.0).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                StreamError::Safety(SafetyError {
+                    kind: LimitKind::Rate,
+                    ..
+                })
+            ),
+            "{e}"
+        );
+        let slow = WingbeatTrajectory::new(&wb, 0.25);
+        let e = plan(&slow, SafetyLimits::default(), &map, 1000.0, 1e12).unwrap_err();
+        assert!(e.to_string().contains("duration_s"), "{e}");
+    }
+}

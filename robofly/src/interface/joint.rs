@@ -1,0 +1,75 @@
+//! Joint-space types shared by the controller and the rig.
+
+/// Number of joints: stroke, deviation and rotation of the left, then the right wing, in
+/// [`crate::wire::JOINT_NAMES`] order.
+pub const JOINTS: usize = 6;
+
+/// One joint-space setpoint.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct JointSetpoint {
+    /// Joint angles (rad), in [`crate::wire::JOINT_NAMES`] order.
+    pub position: [f64; JOINTS],
+    /// Joint rates (rad/s).
+    pub velocity: [f64; JOINTS],
+    /// Joint accelerations (rad/s²).
+    pub acceleration: [f64; JOINTS],
+}
+
+/// A quintic blend from (p0, v0, a0) to (p1, 0, 0) over `dur_s` (s), evaluated at `t_s`
+/// (clamped to `[0, dur_s]`): the smooth stop of the rig and the controller's return to the
+/// park pose. Position, rate and acceleration are continuous at both ends.
+pub fn quintic_to_rest(
+    from: &JointSetpoint,
+    to: &[f64; JOINTS],
+    dur_s: f64,
+    t_s: f64,
+) -> JointSetpoint {
+    let t = t_s.clamp(0.0, dur_s);
+    let d = dur_s;
+    let mut out = JointSetpoint::default();
+    for j in 0..JOINTS {
+        let (p0, v0, a0, p1) = (
+            from.position[j],
+            from.velocity[j],
+            from.acceleration[j],
+            to[j],
+        );
+        let c1 = v0;
+        let c2 = a0 / 2.0;
+        let h = p1 - p0 - v0 * d - a0 * d * d / 2.0;
+        let hv = -v0 - a0 * d;
+        let ha = -a0;
+        let c3 = (20.0 * h - 8.0 * hv * d + ha * d * d) / (2.0 * d.powi(3));
+        let c4 = (-30.0 * h + 14.0 * hv * d - 2.0 * ha * d * d) / (2.0 * d.powi(4));
+        let c5 = (12.0 * h - 6.0 * hv * d + ha * d * d) / (2.0 * d.powi(5));
+        out.position[j] = p0 + t * (c1 + t * (c2 + t * (c3 + t * (c4 + t * c5))));
+        out.velocity[j] = c1 + t * (2.0 * c2 + t * (3.0 * c3 + t * (4.0 * c4 + t * 5.0 * c5)));
+        out.acceleration[j] = 2.0 * c2 + t * (6.0 * c3 + t * (12.0 * c4 + t * 20.0 * c5));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quintic_starts_and_ends_where_it_should() {
+        let from = JointSetpoint {
+            position: [0.5; JOINTS],
+            velocity: [2.0; JOINTS],
+            acceleration: [-3.0; JOINTS],
+        };
+        let to = [0.1; JOINTS];
+        let a = quintic_to_rest(&from, &to, 1.0, 0.0);
+        let b = quintic_to_rest(&from, &to, 1.0, 1.0);
+        for j in 0..JOINTS {
+            assert!((a.position[j] - 0.5).abs() < 1e-12);
+            assert!((a.velocity[j] - 2.0).abs() < 1e-12);
+            assert!((a.acceleration[j] + 3.0).abs() < 1e-12);
+            assert!((b.position[j] - 0.1).abs() < 1e-12);
+            assert!(b.velocity[j].abs() < 1e-9);
+            assert!(b.acceleration[j].abs() < 1e-9);
+        }
+    }
+}

@@ -1,0 +1,8 @@
+//! The rig interface: ROS 2 message types ([`wire`]), topic and service names with their QoS
+//! ([`topics`]), the joint-space types both ends share ([`joint`]) and the transports that
+//! move messages ([`transport`]: ROS 2, iceoryx2, in-memory).
+
+pub mod joint;
+pub mod topics;
+pub mod transport;
+pub mod wire;

@@ -1,0 +1,379 @@
+//! The sweep definition (`config/sweeps/*.toml`), its validation, and the conditions it
+//! expands to.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context as _;
+use kinematics::fit::periodic_closure;
+use kinematics::maneuver::{
+    GenerateOptions, GeneratedManeuver, Maneuver, ManeuverModel, ManeuverRequest, RigLimits,
+    Strength, Variant,
+};
+use kinematics::wingbeat::{Angle, Wingbeat};
+use serde::{Deserialize, Serialize};
+
+use crate::transport::TransportKind;
+
+/// Margin kept inside the rig's stroke and deviation limits when maneuvers are scaled down
+/// to fit (degrees).
+pub const LIMIT_MARGIN_DEG: f64 = 0.25;
+/// Most strengths per maneuver in one sweep.
+pub const MAX_FRACTIONS: usize = 1000;
+/// Largest |fraction| of a maneuver's maximum.
+pub const MAX_FRACTION: f64 = 2.0;
+/// Most wingbeats per condition.
+pub const MAX_WINGBEATS: usize = 1000;
+/// Longest blend into and out of a condition (s).
+pub const MAX_BLEND_S: f64 = 600.0;
+/// Lowest robot frequency (Hz).
+pub const MIN_ROBOT_FREQUENCY_HZ: f64 = 0.01;
+/// Highest robot frequency (Hz).
+pub const MAX_ROBOT_FREQUENCY_HZ: f64 = 10.0;
+
+/// A sweep name becomes a folder name: letters, digits, `_`, `-`, `.`, not starting with `.`,
+/// at most 100 characters, so that it can never leave `runs/`.
+fn check_name(name: &str) -> Result<(), String> {
+    let ok = !name.is_empty()
+        && name.len() <= 100
+        && !name.starts_with('.')
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
+    if ok {
+        Ok(())
+    } else {
+        Err(format!(
+            "name = {name:?}: use 1-100 letters, digits, '_', '-' or '.', not starting with '.' \
+             (the name becomes a folder under runs/)"
+        ))
+    }
+}
+
+/// Describe a generated maneuver in provenance lines: components, scale, limit, sources.
+pub fn describe_maneuver(g: &GeneratedManeuver) -> Vec<String> {
+    let mut lines = Vec::new();
+    for ((m, req), (_, applied)) in g.requested.iter().zip(&g.applied) {
+        lines.push(format!(
+            "maneuver {m}: requested {} = {req:.6e}, applied {applied:.6e}",
+            m.quantity()
+        ));
+    }
+    lines.push(format!("variant: {:?}", g.variant));
+    lines.push(format!("applied scale: {:.6}", g.applied_scale));
+    if let Some(hit) = &g.limited_by {
+        lines.push(format!(
+            "limited by the rig: {} {} peaks at {:.2}° > {:.2}° at full strength",
+            hit.wing.name(),
+            hit.angle.name(),
+            hit.peak_rad.to_degrees(),
+            hit.limit_rad.to_degrees()
+        ));
+    }
+    for s in &g.sources {
+        lines.push(format!("trend table: {s}"));
+    }
+    lines.push(format!(
+        "periodic closure: {}",
+        if g.closed { "applied" } else { "not applied" }
+    ));
+    lines
+}
+
+/// A sweep definition, as written in `config/sweeps/*.toml`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SweepConfig {
+    /// Name of the sweep (used in the output folder).
+    pub name: String,
+    /// Trend tables: `"e"` (Appendix E, default) or `"d"`.
+    pub model: String,
+    /// `"full"`, `"stroke_only"`, `"deviation_only"` or `"rotation_only"`.
+    pub variant: String,
+    /// Maneuver names (`fx_forward`, …); empty: all eight.
+    pub maneuvers: Vec<String>,
+    /// Strengths as fractions of each maneuver's maximum F*/M* (the seed's 20 steps run from
+    /// 0 to the factor 1.2).
+    pub fractions: Vec<f64>,
+    /// Wingbeats per condition (seed §10.1: 7).
+    pub wingbeats: usize,
+    /// Leading wingbeats left out of the averages (seed: 3).
+    pub discard: usize,
+    /// Robot wingbeat frequency (Hz); absent: the Reynolds-matched frequency (r̂₂-corrected).
+    pub robot_frequency_hz: Option<f64>,
+    /// Time to move from the park pose into each wingbeat's start (s of robot time).
+    pub blend_s: f64,
+    /// Time to bring the wings back to rest in the park pose after the last wingbeat (s of
+    /// robot time).
+    pub blend_out_s: f64,
+    /// Rig configuration file, relative to the sweep file.
+    pub rig: PathBuf,
+    /// Servo calibration tables (left, right wing), relative to the sweep file; absent: the
+    /// rig configuration's own tables.
+    pub servo_calibration: Option<[PathBuf; 2]>,
+    /// Seed of the simulated rig's random generator.
+    pub seed: u64,
+    /// Control (setpoint) rate (Hz).
+    pub control_rate_hz: f64,
+    /// `"ros2"` (default) or `"iceoryx2"`.
+    pub transport: String,
+}
+
+impl Default for SweepConfig {
+    fn default() -> Self {
+        SweepConfig {
+            name: "sweep".into(),
+            model: "e".into(),
+            variant: "full".into(),
+            maneuvers: Vec::new(),
+            fractions: vec![0.5, 1.0],
+            wingbeats: 7,
+            discard: 3,
+            robot_frequency_hz: None,
+            blend_s: 3.0,
+            blend_out_s: 2.0,
+            rig: PathBuf::from("../rig/robofly.toml"),
+            servo_calibration: None,
+            seed: 1,
+            control_rate_hz: 1000.0,
+            transport: "ros2".into(),
+        }
+    }
+}
+
+/// A condition of a sweep: one wingbeat, repeated.
+#[derive(Debug, Clone)]
+pub struct Condition {
+    /// `global` or `<maneuver>@<fraction>`.
+    pub name: String,
+    /// The maneuver, None for the global wingbeat (the baseline).
+    pub maneuver: Option<Maneuver>,
+    /// Fraction of the maximum requested.
+    pub fraction: f64,
+    /// Target on the maneuver's axis after rig-limit reduction (seed units).
+    pub target: f64,
+    /// Applied scale of the deviation.
+    pub applied_scale: f64,
+    /// The wingbeat at fly frequency, periodically closed.
+    pub wingbeat: Wingbeat,
+    /// Provenance lines (tables used, limits).
+    pub notes: Vec<String>,
+}
+
+impl SweepConfig {
+    /// Read and check a sweep file; errors name the file and the key.
+    pub fn load(path: &Path) -> anyhow::Result<SweepConfig> {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        Self::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// Parse and check a sweep definition; `source` names it in errors.
+    pub fn from_toml_str(text: &str, source: &str) -> anyhow::Result<SweepConfig> {
+        let c: SweepConfig = toml::from_str(text).map_err(|e| anyhow::anyhow!("{source}: {e}"))?;
+        c.validate().map_err(|e| anyhow::anyhow!("{source}: {e}"))?;
+        Ok(c)
+    }
+
+    /// Check values; the message names the key and the bound.
+    pub fn validate(&self) -> Result<(), String> {
+        check_name(&self.name)?;
+        if !matches!(self.model.as_str(), "e" | "d") {
+            return Err(format!("model = {:?}: expected \"e\" or \"d\"", self.model));
+        }
+        self.variant_value()?;
+        self.transport_kind()?;
+        for (i, m) in self.maneuvers.iter().enumerate() {
+            Maneuver::from_name(m).map_err(|e| format!("maneuvers[{i}]: {e}"))?;
+        }
+        if self.fractions.is_empty() || self.fractions.len() > MAX_FRACTIONS {
+            return Err(format!(
+                "fractions: between 1 and {MAX_FRACTIONS} strengths (got {})",
+                self.fractions.len()
+            ));
+        }
+        for (i, f) in self.fractions.iter().enumerate() {
+            if !(f.is_finite() && f.abs() <= MAX_FRACTION) {
+                return Err(format!(
+                    "fractions[{i}] = {f}: a strength must be a finite fraction of the maximum \
+                     within ±{MAX_FRACTION} (the seed's steps run from 0 to 1.2)"
+                ));
+            }
+        }
+        if !(1..=MAX_WINGBEATS).contains(&self.wingbeats) {
+            return Err(format!(
+                "wingbeats = {} must be in 1..={MAX_WINGBEATS}",
+                self.wingbeats
+            ));
+        }
+        if self.discard >= self.wingbeats {
+            return Err(format!(
+                "discard = {} must be smaller than wingbeats = {}",
+                self.discard, self.wingbeats
+            ));
+        }
+        if let Some(f) = self.robot_frequency_hz
+            && !(f.is_finite() && (MIN_ROBOT_FREQUENCY_HZ..=MAX_ROBOT_FREQUENCY_HZ).contains(&f))
+        {
+            return Err(format!(
+                "robot_frequency_hz = {f} must be in [{MIN_ROBOT_FREQUENCY_HZ}, \
+                 {MAX_ROBOT_FREQUENCY_HZ}] Hz (the RoboFly beats at about 0.26 Hz)"
+            ));
+        }
+        if !(self.blend_s.is_finite() && (0.5..=MAX_BLEND_S).contains(&self.blend_s)) {
+            return Err(format!(
+                "blend_s = {} must be in [0.5, {MAX_BLEND_S}] s",
+                self.blend_s
+            ));
+        }
+        if !(self.blend_out_s.is_finite() && (0.5..=MAX_BLEND_S).contains(&self.blend_out_s)) {
+            return Err(format!(
+                "blend_out_s = {} must be in [0.5, {MAX_BLEND_S}] s",
+                self.blend_out_s
+            ));
+        }
+        if !(self.control_rate_hz.is_finite() && (10.0..=1e5).contains(&self.control_rate_hz)) {
+            return Err(format!(
+                "control_rate_hz = {} must be in [10, 100000] Hz",
+                self.control_rate_hz
+            ));
+        }
+        Ok(())
+    }
+
+    /// The variant.
+    pub fn variant_value(&self) -> Result<Variant, String> {
+        Ok(match self.variant.as_str() {
+            "full" => Variant::Full,
+            "stroke_only" => Variant::Only(Angle::Stroke),
+            "deviation_only" => Variant::Only(Angle::Deviation),
+            "rotation_only" => Variant::Only(Angle::Rotation),
+            v => {
+                return Err(format!(
+                    "variant = {v:?}: expected full, stroke_only, deviation_only or rotation_only"
+                ));
+            }
+        })
+    }
+
+    /// The transport.
+    pub fn transport_kind(&self) -> Result<TransportKind, String> {
+        match self.transport.as_str() {
+            "ros2" => Ok(TransportKind::Ros2),
+            "iceoryx2" => Ok(TransportKind::Iceoryx2),
+            t => Err(format!(
+                "transport = {t:?}: expected \"ros2\" or \"iceoryx2\""
+            )),
+        }
+    }
+
+    /// The maneuvers of the sweep.
+    pub fn maneuver_list(&self) -> Vec<Maneuver> {
+        if self.maneuvers.is_empty() {
+            return Maneuver::ALL.to_vec();
+        }
+        self.maneuvers
+            .iter()
+            .filter_map(|m| Maneuver::from_name(m).ok())
+            .collect()
+    }
+
+    /// Expand into conditions: the global wingbeat first, then every maneuver at every
+    /// fraction, limited to the rig's stroke and deviation limits.
+    pub fn conditions(&self, limits: RigLimits) -> anyhow::Result<Vec<Condition>> {
+        let model = if self.model == "d" {
+            ManeuverModel::seed_appendix_d()
+        } else {
+            ManeuverModel::seed_default()
+        };
+        let variant = self.variant_value().map_err(anyhow::Error::msg)?;
+        let opts = GenerateOptions {
+            limits: Some(limits),
+            ..GenerateOptions::default()
+        };
+        let mut out = vec![Condition {
+            name: "global".into(),
+            maneuver: None,
+            fraction: 0.0,
+            target: 0.0,
+            applied_scale: 1.0,
+            wingbeat: periodic_closure(&model.global)?,
+            notes: vec!["global average wingbeat (Table 6.1), periodically closed".into()],
+        }];
+        for m in self.maneuver_list() {
+            for &fraction in &self.fractions {
+                let req = ManeuverRequest::single(m, Strength::FractionOfMax(fraction))
+                    .with_variant(variant);
+                let g = model
+                    .generate(&req, &opts)
+                    .with_context(|| format!("maneuver {m} at {fraction} × max"))?;
+                out.push(Condition {
+                    name: format!("{}@{fraction:.2}", m.name()),
+                    maneuver: Some(m),
+                    fraction,
+                    target: g.applied.first().map_or(0.0, |a| a.1),
+                    applied_scale: g.applied_scale,
+                    notes: describe_maneuver(&g),
+                    wingbeat: g.wingbeat,
+                });
+            }
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_sweep_expands_and_validates() {
+        let c = SweepConfig {
+            maneuvers: vec!["fz_up".into(), "mx".into()],
+            ..SweepConfig::default()
+        };
+        c.validate().expect("valid");
+        let conds = c.conditions(RigLimits::default()).expect("conditions");
+        assert_eq!(conds.len(), 1 + 2 * 2);
+        assert!(conds[0].maneuver.is_none());
+        assert!(conds[1].target < 0.0, "F_z up has F* < 0");
+        let bad = SweepConfig {
+            discard: 7,
+            ..SweepConfig::default()
+        };
+        assert!(bad.validate().expect_err("discard").contains("discard"));
+        let bad = SweepConfig {
+            maneuvers: vec!["warp".into()],
+            ..SweepConfig::default()
+        };
+        assert!(bad.validate().expect_err("name").contains("warp"));
+        let e = toml::from_str::<SweepConfig>("wingbeat = 3\n").expect_err("unknown key");
+        assert!(e.to_string().contains("wingbeat"));
+    }
+
+    /// The probe list of issue 7: each absurd value is refused with its key named.
+    #[test]
+    fn issue_7_absurd_values_are_refused_naming_the_key() {
+        let cases = [
+            ("wingbeats = 1000000000", "wingbeats"),
+            ("blend_s = 1e12", "blend_s"),
+            ("blend_out_s = 1e12", "blend_out_s"),
+            ("robot_frequency_hz = 1e-9", "robot_frequency_hz"),
+            ("fractions = [1e308]", "fractions[0]"),
+            ("fractions = [0.5, nan]", "fractions[1]"),
+            ("name = \"../escape\"", "name"),
+            ("name = \"a/b\"", "name"),
+            ("name = \"\"", "name"),
+            ("control_rate_hz = 1e9", "control_rate_hz"),
+            ("maneuvers = [\"fz_up\", \"warp\"]", "maneuvers[1]"),
+        ];
+        for (text, key) in cases {
+            let e = SweepConfig::from_toml_str(text, "probe.toml").expect_err(text);
+            let msg = format!("{e:#}");
+            assert!(
+                msg.contains("probe.toml") && msg.contains(key),
+                "{text}: {msg}"
+            );
+        }
+        assert!(SweepConfig::from_toml_str("name = \"ok-1.2_x\"", "probe.toml").is_ok());
+    }
+}

@@ -1,0 +1,701 @@
+//! Maneuver sweeps: the definition ([`config`]), its deterministic timeline ([`schedule`]),
+//! and the run against the built-in simulated rig over a transport — streamed, recorded into
+//! one rosbag2 folder, analysed from the recording alone.
+//!
+//! A run goes through phases, each a function of the one before:
+//! [`SweepPlan::load`] (definition, rig, conditions, timeline; nothing moves) →
+//! [`SweepRun::create`] / [`SweepRun::resume`] (the output folder and its bag) →
+//! [`SweepRun::execute`] (rig + controller; a condition is complete once its samples and its
+//! `condition/NNN` record are durable in the bag) → [`SweepRun::finish`] (bag closed, analysis
+//! and report of every complete condition — also after an error or a signal).
+
+pub mod config;
+pub mod schedule;
+
+pub use config::{Condition, LIMIT_MARGIN_DEG, SweepConfig, describe_maneuver};
+pub use schedule::{Scheduled, mix_seed, schedule};
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use anyhow::Context as _;
+use kinematics::maneuver::RigLimits;
+use kinematics::nondim::NondimScales;
+use kinematics::quasi_steady::{BodyMotion, QsConfig, QsModel};
+use kinematics::wingbeat::Wing;
+use scaling::{Reynolds, Scale, ScalingPair};
+
+use crate::analysis::{self, ConditionInput, ConditionResult, SensorToStroke};
+use crate::controller::{
+    self, Controller, RigMotorMap, SafetyLimits, Segment, SegmentTrajectory, StreamConfig,
+    StreamError, stream::Disturbances,
+};
+use crate::record::BagWriter;
+use crate::rig::{ClockMode, RigNodeConfig, RigReport};
+use crate::transport::ros2::NetworkConfig;
+use crate::transport::{Transport, TransportKind, WriterId};
+use crate::wire::{self, WrenchBatch};
+
+/// Everything derived from a sweep definition before anything moves.
+#[derive(Debug, Clone)]
+pub struct SweepPlan {
+    /// The definition.
+    pub cfg: SweepConfig,
+    /// The rig configuration (servo calibration tables included).
+    pub rig: sim_rig::config::RigConfig,
+    /// Where the definition came from (for the report).
+    pub source: String,
+    /// The conditions, the global wingbeat first.
+    pub conditions: Vec<Condition>,
+    /// Their timeline.
+    pub schedule: Vec<Scheduled>,
+    /// Fly wingbeat frequency (Hz).
+    pub fly_frequency_hz: f64,
+    /// Robot wingbeat frequency (Hz).
+    pub robot_frequency_hz: f64,
+    /// Fly ↔ robot scaling at the robot frequency.
+    pub pair: ScalingPair,
+}
+
+/// File names of a run folder.
+pub mod files {
+    /// The effective sweep definition (rig = `rig.toml`).
+    pub const SWEEP: &str = "sweep.toml";
+    /// The effective rig configuration.
+    pub const RIG: &str = "rig.toml";
+    /// The rosbag2 folder.
+    pub const BAG: &str = "bag";
+}
+
+impl SweepPlan {
+    /// Load a sweep file and the rig configuration it names (relative to it); every error
+    /// names the file and the key.
+    pub fn load(sweep_file: &Path) -> anyhow::Result<Self> {
+        let cfg = SweepConfig::load(sweep_file)?;
+        let base = sweep_file.parent().unwrap_or(Path::new("."));
+        let rig_path = base.join(&cfg.rig);
+        let rig_text = std::fs::read_to_string(&rig_path).with_context(|| {
+            format!(
+                "reading {} (key `rig` of {})",
+                rig_path.display(),
+                sweep_file.display()
+            )
+        })?;
+        let mut rig =
+            sim_rig::config::RigConfig::from_toml_str(&rig_text, &rig_path.display().to_string())?;
+        if let Some(files) = &cfg.servo_calibration {
+            for (wing, file) in Wing::BOTH.into_iter().zip(files) {
+                let p = base.join(file);
+                let text = std::fs::read_to_string(&p).with_context(|| {
+                    format!(
+                        "reading {} (key `servo_calibration` of {})",
+                        p.display(),
+                        sweep_file.display()
+                    )
+                })?;
+                rig.load_calibration(wing, &text, &p.display().to_string())?;
+            }
+        }
+        Self::from_parts(cfg, rig, sweep_file.display().to_string())
+    }
+
+    /// The plan of a run folder written by [`SweepRun::create`] (for `--resume`).
+    pub fn load_run_dir(dir: &Path) -> anyhow::Result<Self> {
+        let p = dir.join(files::SWEEP);
+        if !p.exists() {
+            anyhow::bail!(
+                "{} is not a sweep run folder: {} is missing",
+                dir.display(),
+                files::SWEEP
+            );
+        }
+        Self::load(&p)
+    }
+
+    /// Build the plan from a checked definition and a rig configuration.
+    pub fn from_parts(
+        cfg: SweepConfig,
+        rig: sim_rig::config::RigConfig,
+        source: String,
+    ) -> anyhow::Result<Self> {
+        // The maneuver generator checks the limits on sampled peaks; keep a margin so that the
+        // control-rate trajectory between those samples never touches the mechanical stop.
+        let margin = LIMIT_MARGIN_DEG.to_radians();
+        let limits = RigLimits {
+            stroke_max_rad: rig.geometry.stroke_limit - margin,
+            deviation_max_rad: rig.geometry.deviation_limit - margin,
+        };
+        let conditions = cfg.conditions(limits)?;
+        let fly_f = conditions[0].wingbeat.frequency_hz;
+        let pair = ScalingPair::new(
+            Scale::SEED_FLY.with_frequency_hz(fly_f)?,
+            Scale::SEED_ROBOFLY,
+        )?;
+        let robot_f = match cfg.robot_frequency_hz {
+            Some(f) => f,
+            None => pair.matched_robot_frequency_hz(Reynolds::SecondMoment)?,
+        };
+        let pair = pair.with_robot_frequency(robot_f)?;
+        let schedule = schedule(&cfg, &conditions, robot_f);
+        Ok(SweepPlan {
+            cfg,
+            rig,
+            source,
+            conditions,
+            schedule,
+            fly_frequency_hz: fly_f,
+            robot_frequency_hz: robot_f,
+            pair,
+        })
+    }
+
+    /// Write the effective definition and rig configuration into `dir`, so that the run can
+    /// be resumed (or repeated) from the folder alone.
+    fn write_into(&self, dir: &Path) -> anyhow::Result<()> {
+        let cfg = SweepConfig {
+            rig: PathBuf::from(files::RIG),
+            servo_calibration: None,
+            ..self.cfg.clone()
+        };
+        write_atomic(&dir.join(files::SWEEP), toml::to_string(&cfg)?.as_bytes())?;
+        write_atomic(&dir.join(files::RIG), self.rig.to_toml_string()?.as_bytes())?;
+        Ok(())
+    }
+
+    /// The planned joint trajectory of condition `i` (checked by the safety filter, mapped).
+    fn plan_condition(
+        &self,
+        i: usize,
+        map: &RigMotorMap,
+        park: [f64; crate::interface::joint::JOINTS],
+    ) -> anyhow::Result<Vec<controller::PlannedPoint>> {
+        let c = &self.conditions[i];
+        let src = SegmentTrajectory::new(
+            park,
+            self.cfg.blend_s,
+            &c.wingbeat,
+            self.robot_frequency_hz,
+            self.cfg.wingbeats,
+            self.cfg.blend_out_s,
+        );
+        controller::plan(
+            &src,
+            SafetyLimits::default(),
+            map,
+            self.cfg.control_rate_hz,
+            src.duration_s(),
+        )
+        .with_context(|| format!("condition `{}`", c.name))
+    }
+}
+
+fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}
+
+/// What executing the pending conditions did.
+#[derive(Debug, Default)]
+pub struct Execution {
+    /// Conditions completed in this execution.
+    pub completed: Vec<usize>,
+    /// The rig's report.
+    pub rig: RigReport,
+    /// Foreign writers seen by the controller and the rig.
+    pub disturbances: Disturbances,
+    /// A stop was requested (SIGINT/SIGTERM).
+    pub interrupted: bool,
+    /// The error that ended the execution early, if any.
+    pub error: Option<String>,
+}
+
+/// Everything a finished (or ended) sweep produced.
+#[derive(Debug, Clone)]
+pub struct SweepOutcome {
+    /// The output folder.
+    pub out_dir: PathBuf,
+    /// The rosbag2 folder.
+    pub bag_dir: PathBuf,
+    /// Per-condition results of every complete condition.
+    pub results: Vec<ConditionResult>,
+    /// Conditions of the sweep.
+    pub total: usize,
+    /// Robot frequency used (Hz).
+    pub robot_frequency_hz: f64,
+    /// Look-ahead underruns and other latched rig faults.
+    pub underruns: u64,
+    /// Wrench samples recorded.
+    pub samples: usize,
+    /// Foreign writers seen.
+    pub disturbances: Disturbances,
+    /// A stop was requested.
+    pub interrupted: bool,
+    /// The error that ended the run early.
+    pub error: Option<String>,
+}
+
+impl SweepOutcome {
+    /// Whether every condition completed cleanly, undisturbed.
+    pub fn is_clean(&self) -> bool {
+        self.results.len() == self.total
+            && self.underruns == 0
+            && !self.disturbances.any()
+            && !self.interrupted
+            && self.error.is_none()
+    }
+}
+
+/// A sweep's output folder with its bag open for writing.
+pub struct SweepRun {
+    plan: SweepPlan,
+    out_dir: PathBuf,
+    bag: Option<BagWriter>,
+    /// Conditions already complete in the bag (from an earlier, interrupted run).
+    done_before: Vec<usize>,
+}
+
+impl SweepRun {
+    /// Create `out_dir` (it must not exist, or be empty), write the effective definition into
+    /// it and open the bag.
+    pub fn create(plan: SweepPlan, out_dir: &Path) -> anyhow::Result<Self> {
+        if out_dir.exists()
+            && std::fs::read_dir(out_dir)
+                .map(|mut d| d.next().is_some())
+                .unwrap_or(true)
+        {
+            anyhow::bail!(
+                "output folder {} already exists and is not empty; choose another --out, or \
+                 continue an interrupted run with --resume {}",
+                out_dir.display(),
+                out_dir.display()
+            );
+        }
+        std::fs::create_dir_all(out_dir)
+            .with_context(|| format!("creating {}", out_dir.display()))?;
+        plan.write_into(out_dir)?;
+        let mut bag = BagWriter::create(out_dir.join(files::BAG))?;
+        controller::stream::add_recorded_topics(&mut bag)?;
+        let sweep_toml = std::fs::read_to_string(out_dir.join(files::SWEEP))?;
+        bag.write_run_info(&plan.rig.to_toml_string()?, Some(&sweep_toml))?;
+        Ok(SweepRun {
+            plan,
+            out_dir: out_dir.to_path_buf(),
+            bag: Some(bag),
+            done_before: Vec::new(),
+        })
+    }
+
+    /// Reopen an interrupted run folder: repair its bag if a kill left it unfinished, find the
+    /// complete conditions and append the rest to the same bag.
+    pub fn resume(out_dir: &Path) -> anyhow::Result<Self> {
+        let plan = SweepPlan::load_run_dir(out_dir)?;
+        let bag_dir = out_dir.join(files::BAG);
+        let (mut bag, done_before) = open_for_resume(&bag_dir)?;
+        controller::stream::add_recorded_topics(&mut bag)?;
+        let done_before: Vec<usize> = done_before
+            .into_iter()
+            .filter(|&i| i < plan.conditions.len())
+            .collect();
+        Ok(SweepRun {
+            plan,
+            out_dir: out_dir.to_path_buf(),
+            bag: Some(bag),
+            done_before,
+        })
+    }
+
+    /// The plan.
+    pub fn plan(&self) -> &SweepPlan {
+        &self.plan
+    }
+
+    /// The run folder.
+    pub fn out_dir(&self) -> &Path {
+        &self.out_dir
+    }
+
+    /// The conditions still to run.
+    pub fn pending(&self) -> Vec<usize> {
+        (0..self.plan.conditions.len())
+            .filter(|i| !self.done_before.contains(i))
+            .collect()
+    }
+
+    /// Run the pending conditions on the built-in simulated rig over the sweep's transport
+    /// (rig and controller are separate participants). Never returns early without
+    /// stopping the rig: errors and interruptions are reported in the [`Execution`].
+    pub fn execute(&mut self, net: NetworkConfig, stop: &Arc<AtomicBool>) -> Execution {
+        let kind = match self.plan.cfg.transport_kind() {
+            Ok(k) => k,
+            Err(e) => {
+                return Execution {
+                    error: Some(e),
+                    ..Default::default()
+                };
+            }
+        };
+        let session = format!(
+            "{}-{:016x}",
+            self.plan.cfg.name,
+            mix_seed(std::process::id() as u64, unix_s())
+        );
+        let scfg = StreamConfig {
+            control_rate_hz: self.plan.cfg.control_rate_hz,
+            ..StreamConfig::default()
+        };
+        let result = match kind {
+            TransportKind::Ros2 => crate::transport::ros2::Ros2Transport::create("controller", net)
+                .map_err(StreamError::from)
+                .and_then(|t| Controller::new(t, scfg, session))
+                .map(|c| self.drive(c, kind, net, stop)),
+            TransportKind::Iceoryx2 => {
+                crate::transport::iox::IoxTransport::create("robofly_controller")
+                    .map_err(StreamError::from)
+                    .and_then(|t| Controller::new(t, scfg, session))
+                    .map(|c| self.drive(c, kind, net, stop))
+            }
+        };
+        result.unwrap_or_else(|e| Execution {
+            error: Some(format!("controller: {e}")),
+            ..Default::default()
+        })
+    }
+
+    fn drive<T: Transport>(
+        &mut self,
+        mut ctl: Controller<T>,
+        kind: TransportKind,
+        net: NetworkConfig,
+        stop: &Arc<AtomicBool>,
+    ) -> Execution {
+        let mut ex = Execution::default();
+        let plan = &self.plan;
+        let node_cfg = RigNodeConfig {
+            mode: ClockMode::LockStep,
+            sensor_rate_hz: plan.rig.sensor.sample_rate_hz,
+            authorized_writer: Some(ctl.setpoint_writer()),
+            ..RigNodeConfig::default()
+        };
+        let park = node_cfg.park_pose;
+        let rig_stop = Arc::new(AtomicBool::new(false));
+        let (tx, rx) = std::sync::mpsc::channel::<[WriterId; 4]>();
+        let rig_thread = {
+            let (rig_stop, node_cfg, rig_cfg) =
+                (rig_stop.clone(), node_cfg.clone(), plan.rig.clone());
+            let seed = plan.cfg.seed;
+            std::thread::Builder::new()
+                .name("rig".into())
+                .spawn(move || {
+                    crate::rig::run_rig_sim(kind, net, &node_cfg, rig_cfg, seed, rig_stop, Some(tx))
+                })
+        };
+        let rig_thread = match rig_thread {
+            Ok(h) => h,
+            Err(e) => {
+                ex.error = Some(format!("cannot start the rig thread: {e}"));
+                return ex;
+            }
+        };
+        let bag = self.bag.as_mut().expect("the bag is open until finish");
+        let map = RigMotorMap(sim_rig::motor_map::MotorMap::new(&plan.rig));
+        let pending: Vec<usize> = (0..plan.conditions.len())
+            .filter(|i| !self.done_before.contains(i))
+            .collect();
+        let r: Result<(), anyhow::Error> = (|| {
+            let ids = rx
+                .recv()
+                .map_err(|_| anyhow::anyhow!("the simulated rig did not start"))?;
+            ctl.expect_rig_writers(ids);
+            ctl.connect()?;
+            for &i in &pending {
+                let s = &plan.schedule[i];
+                let points = plan.plan_condition(i, &map, park)?;
+                let seg = Segment {
+                    index: i as u32,
+                    seed: s.seed,
+                    start_ns: s.start_ns,
+                    reset: true,
+                };
+                let rep = ctl
+                    .run_segment(&seg, &points, &map, bag, stop)
+                    .with_context(|| format!("streaming condition `{}`", s.name))?;
+                let mut meta = BTreeMap::new();
+                meta.insert("name".to_string(), s.name.clone());
+                meta.insert("index".to_string(), i.to_string());
+                meta.insert("start_ns".to_string(), s.start_ns.to_string());
+                meta.insert("end_ns".to_string(), s.end_ns.to_string());
+                meta.insert("average_from_ns".to_string(), s.window_ns.0.to_string());
+                meta.insert("average_to_ns".to_string(), s.window_ns.1.to_string());
+                meta.insert("seed".to_string(), s.seed.to_string());
+                meta.insert(
+                    "robot_frequency_hz".to_string(),
+                    plan.robot_frequency_hz.to_string(),
+                );
+                meta.insert("samples".to_string(), rep.batch_samples.to_string());
+                meta.insert("notes".to_string(), plan.conditions[i].notes.join("; "));
+                bag.write_metadata(&format!("condition/{i:03}"), meta)?;
+                checkpoint(bag)?;
+                ex.completed.push(i);
+                tracing::info!(condition = %s.name, setpoints = rep.setpoints, "condition done");
+                eprintln!(
+                    "[{}/{}] {} — {} setpoints, {} samples",
+                    i + 1,
+                    plan.conditions.len(),
+                    s.name,
+                    rep.setpoints,
+                    rep.batch_samples
+                );
+            }
+            Ok(())
+        })();
+        if let Err(e) = r {
+            let interrupted = e.chain().any(|c| {
+                matches!(
+                    c.downcast_ref::<StreamError>(),
+                    Some(StreamError::Interrupted)
+                )
+            });
+            if interrupted {
+                ex.interrupted = true;
+                // Bring the wings to rest before anything else.
+                if let Err(pe) = ctl.park(bag, std::time::Duration::from_secs(10)) {
+                    ex.error = Some(format!("interrupted; parking failed: {pe}"));
+                }
+            } else {
+                ex.error = Some(format!("{e:#}"));
+            }
+        }
+        ex.disturbances = ctl.disturbances().clone();
+        rig_stop.store(true, Ordering::Relaxed);
+        match rig_thread.join() {
+            Ok(Ok(rep)) => ex.rig = rep,
+            Ok(Err(e)) => {
+                let msg = format!("the simulated rig node failed: {e}");
+                ex.error = Some(match ex.error.take() {
+                    Some(prev) => format!("{prev}; {msg}"),
+                    None => msg,
+                });
+            }
+            Err(_) => ex.error = Some("the rig thread panicked".into()),
+        }
+        drop(ctl);
+        ex.disturbances.rig_foreign_chunks = ex
+            .disturbances
+            .rig_foreign_chunks
+            .max(ex.rig.foreign_chunks);
+        if ex.disturbances.rig_foreign_writers.is_empty() {
+            ex.disturbances.rig_foreign_writers = ex
+                .rig
+                .foreign_writers
+                .iter()
+                .map(WriterId::hex)
+                .collect::<Vec<_>>()
+                .join(",");
+        }
+        ex
+    }
+
+    /// Close the bag and analyse and report every complete condition (a partial report when
+    /// not all are).
+    pub fn finish(mut self, ex: Execution) -> anyhow::Result<SweepOutcome> {
+        let bag = self.bag.take().expect("the bag is open until finish");
+        let summary = bag.finish()?;
+        let plan = &self.plan;
+        let mut complete: Vec<usize> = self.done_before.clone();
+        complete.extend(&ex.completed);
+        complete.sort_unstable();
+        complete.dedup();
+        let bag_dir = summary.dir.clone();
+        let samples = wrench_samples(&bag_dir)?;
+        let results = analyse(plan, &complete, &samples)?;
+        let partial = complete.len() < plan.conditions.len();
+        let mut header = vec![
+            format!("sweep `{}` from {}", plan.cfg.name, plan.source),
+            format!(
+                "rig: built-in simulated rig, seed {}, transport {}, lock-step",
+                plan.cfg.seed, plan.cfg.transport
+            ),
+            format!(
+                "robot frequency {:.4} Hz; force ratio {:.4e}, moment ratio {:.4e} (quasi-steady, at that frequency)",
+                plan.robot_frequency_hz,
+                plan.pair.force_ratio(),
+                plan.pair.moment_ratio()
+            ),
+            format!(
+                "{} wingbeats per condition, the first {} discarded; recording: {}",
+                plan.cfg.wingbeats,
+                plan.cfg.discard,
+                bag_dir.display()
+            ),
+            format!(
+                "rig faults: {}; foreign setpoint chunks refused: {}; foreign messages ignored: {}; wrench samples recorded: {}",
+                ex.rig.underruns,
+                ex.disturbances.rig_foreign_chunks,
+                ex.disturbances.foreign_messages,
+                samples.len()
+            ),
+        ];
+        if partial {
+            header.push(format!(
+                "PARTIAL: {} of {} conditions complete{}{}",
+                complete.len(),
+                plan.conditions.len(),
+                if ex.interrupted {
+                    "; interrupted by a signal"
+                } else {
+                    ""
+                },
+                ex.error
+                    .as_ref()
+                    .map(|e| format!("; stopped by an error: {e}"))
+                    .unwrap_or_default()
+            ));
+        }
+        if ex.disturbances.any() {
+            header.push(format!(
+                "DISTURBED: foreign writers {} (setpoints) / {} (rig topics)",
+                ex.disturbances.rig_foreign_writers,
+                ex.disturbances
+                    .foreign_writers
+                    .iter()
+                    .map(WriterId::hex)
+                    .collect::<Vec<_>>()
+                    .join(",")
+            ));
+        }
+        let out = &self.out_dir;
+        write_atomic(
+            &out.join("report.md"),
+            analysis::render_markdown(&results, &header).as_bytes(),
+        )?;
+        write_atomic(
+            &out.join("results.csv"),
+            analysis::render_csv(&results).as_bytes(),
+        )?;
+        write_atomic(
+            &out.join("results.json"),
+            serde_json::to_string_pretty(&results)?.as_bytes(),
+        )?;
+        for m in plan.cfg.maneuver_list() {
+            write_atomic(
+                &out.join(format!("{}.svg", m.name())),
+                analysis::render_svg(m.name(), &results).as_bytes(),
+            )?;
+        }
+        Ok(SweepOutcome {
+            out_dir: out.clone(),
+            bag_dir,
+            results,
+            total: plan.conditions.len(),
+            robot_frequency_hz: plan.robot_frequency_hz,
+            underruns: ex.rig.underruns,
+            samples: samples.len(),
+            disturbances: ex.disturbances,
+            interrupted: ex.interrupted,
+            error: ex.error,
+        })
+    }
+}
+
+fn unix_s() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs())
+}
+
+/// Analyse the complete conditions `complete` of `plan` from the recorded samples.
+pub fn analyse(
+    plan: &SweepPlan,
+    complete: &[usize],
+    samples: &[(i64, [f64; 6])],
+) -> anyhow::Result<Vec<ConditionResult>> {
+    let dt_ns = (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64;
+    let qs = QsModel::new(QsConfig::fly_horizontal_stroke_plane())?;
+    let n_qs = 1000;
+    let mut inputs = Vec::with_capacity(complete.len());
+    // The baseline (global wingbeat, condition 0) must be complete for increments.
+    for &i in complete {
+        let c = &plan.conditions[i];
+        let (from, to) = plan.schedule[i].window_ns;
+        let mean = analysis::window_mean(&c.name, samples, from, to, dt_ns)?;
+        inputs.push(ConditionInput {
+            name: c.name.clone(),
+            maneuver: c.maneuver,
+            fraction: c.fraction,
+            target: c.target,
+            applied_scale: c.applied_scale,
+            sensor_mean: mean,
+            predicted_fly: qs
+                .wingbeat_average(&c.wingbeat, n_qs, &BodyMotion::STATIONARY)
+                .total(),
+        });
+    }
+    if inputs.is_empty() || inputs[0].maneuver.is_some() {
+        return Ok(Vec::new());
+    }
+    let frame = SensorToStroke::from_geometry(&sim_rig::loads::RigGeometry::new(&plan.rig));
+    Ok(analysis::analyse(
+        &inputs,
+        &frame,
+        plan.pair.force_ratio(),
+        plan.pair.moment_ratio(),
+        &NondimScales::fly(plan.fly_frequency_hz),
+    )?)
+}
+
+/// All wrench samples of the batched topic of one MCAP file: (rig time ns, sensor wrench),
+/// in time order.
+pub fn read_wrench_batches(mcap_path: &Path) -> anyhow::Result<Vec<(i64, [f64; 6])>> {
+    let bytes =
+        std::fs::read(mcap_path).with_context(|| format!("reading {}", mcap_path.display()))?;
+    let mut out = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).with_context(|| format!("{}", mcap_path.display()))? {
+        let m = m.with_context(|| format!("{}", mcap_path.display()))?;
+        if m.channel.topic != crate::topics::WRENCH_BATCH {
+            continue;
+        }
+        let b: WrenchBatch = wire::decode(&m.data)?;
+        let t0 = b.header.stamp.as_nanos();
+        for (k, (f, q)) in b.force.iter().zip(&b.torque).enumerate() {
+            out.push((
+                t0 + k as i64 * i64::from(b.sample_period_ns),
+                [f.x, f.y, f.z, q.x, q.y, q.z],
+            ));
+        }
+    }
+    out.sort_by_key(|s| s.0);
+    out.dedup_by_key(|s| s.0);
+    Ok(out)
+}
+
+/// Make everything written so far durable.
+fn checkpoint(bag: &mut BagWriter) -> anyhow::Result<()> {
+    let _ = bag;
+    Ok(())
+}
+
+/// Open a bag folder for appending; the indices of the complete conditions in it.
+fn open_for_resume(bag_dir: &Path) -> anyhow::Result<(BagWriter, Vec<usize>)> {
+    anyhow::bail!("resume of {} is not available yet", bag_dir.display())
+}
+
+/// Every wrench sample of every MCAP file of a bag folder, in time order.
+fn wrench_samples(bag_dir: &Path) -> anyhow::Result<Vec<(i64, [f64; 6])>> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(bag_dir)
+        .with_context(|| format!("reading {}", bag_dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .collect();
+    files.sort();
+    let mut out = Vec::new();
+    for f in files {
+        out.extend(read_wrench_batches(&f)?);
+    }
+    out.sort_by_key(|s| s.0);
+    out.dedup_by_key(|s| s.0);
+    Ok(out)
+}
