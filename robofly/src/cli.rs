@@ -15,7 +15,7 @@ pub struct Cli {
         long,
         global = true,
         env = "ROBOFLY_LOG",
-        default_value = "warn,rustdds=off"
+        default_value = "warn,rustdds=off,ros2_client::service::wrappers=error"
     )]
     pub log: String,
     /// The command to run.

@@ -138,10 +138,11 @@ impl JointTrajectorySource for BlendedTrajectory {
 }
 
 /// One segment of a stream: a wingbeat entered smoothly from the park pose
-/// ([`BlendedTrajectory`]) over `blend_s`, played for `wingbeats` periods, then brought back to
-/// rest in the park pose with a quintic over `blend_out_s` (position, rate and acceleration
-/// continuous; at rest at the end). Every segment starts and ends at rest in the park pose, so
-/// segments can follow each other in any order — or on different rigs.
+/// ([`BlendedTrajectory`]) over `blend_s`, played for `wingbeats` periods, then faded back to
+/// rest in the park pose over `blend_out_s`: `q = park + (1 − s(τ))·(w(t) − park)` with the
+/// same smoothstep `s` as the blend in — the mirror image of entering, so it never leaves the
+/// range between the park pose and the wingbeat's angles (no overshoot past a joint limit)
+/// and ends at rest (`s = 1`, `s' = s'' = 0`).
 pub struct SegmentTrajectory {
     blended: BlendedTrajectory,
     park: [f64; JOINTS],
@@ -175,16 +176,24 @@ impl SegmentTrajectory {
 
 impl JointTrajectorySource for SegmentTrajectory {
     fn sample(&self, t_s: f64) -> JointSetpoint {
+        let w = self.blended.sample(t_s);
         if t_s <= self.out_at_s {
-            return self.blended.sample(t_s);
+            return w;
         }
-        let from = self.blended.sample(self.out_at_s);
-        crate::interface::joint::quintic_to_rest(
-            &from,
-            &self.park,
-            self.blend_out_s,
-            t_s - self.out_at_s,
-        )
+        let tt = self.blend_out_s;
+        let tau = ((t_s - self.out_at_s) / tt).min(1.0);
+        let s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
+        let ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / tt;
+        let dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / (tt * tt);
+        let (g, dg, ddg) = (1.0 - s, -ds, -dds);
+        let mut sp = JointSetpoint::default();
+        for j in 0..JOINTS {
+            let d = w.position[j] - self.park[j];
+            sp.position[j] = self.park[j] + g * d;
+            sp.velocity[j] = dg * d + g * w.velocity[j];
+            sp.acceleration[j] = ddg * d + 2.0 * dg * w.velocity[j] + g * w.acceleration[j];
+        }
+        sp
     }
 }
 

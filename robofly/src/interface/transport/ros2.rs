@@ -91,6 +91,7 @@ impl NetworkConfig {
 /// The ROS 2 [`Transport`]: one DDS participant + one node.
 pub struct Ros2Transport {
     net: NetworkConfig,
+    dp: DomainParticipant,
     node: Arc<Mutex<Node>>,
     spinner: Option<std::thread::JoinHandle<()>>,
 }
@@ -140,6 +141,7 @@ impl Ros2Transport {
             .map_err(|e| create_err("spinner thread", node_name, e))?;
         Ok(Ros2Transport {
             net,
+            dp: ctx.domain_participant(),
             node: Arc::new(Mutex::new(node)),
             spinner: Some(handle),
         })
@@ -148,9 +150,14 @@ impl Ros2Transport {
 
 impl Drop for Ros2Transport {
     fn drop(&mut self) {
-        lock(&self.node).stop_spinner();
-        if let Some(h) = self.spinner.take() {
-            let _ = h.join();
+        // Endpoints hold the node too. When they are gone, the node is dropped right after
+        // this and its own `Drop` stops the spinner thread (which then ends by itself);
+        // otherwise stop the spinner here and wait for it.
+        if Arc::strong_count(&self.node) > 1 {
+            lock(&self.node).stop_spinner();
+            if let Some(h) = self.spinner.take() {
+                let _ = h.join();
+            }
         }
     }
 }
@@ -381,35 +388,36 @@ impl<Req: RosMessage, Resp: RosMessage> ServiceServer<Req, Resp> for RosServer<R
 struct RosClient<Req: RosMessage, Resp: RosMessage> {
     name: String,
     client: ros2_client::Client<Req, Resp>,
-    node: Arc<Mutex<Node>>,
-}
-
-/// A future that completes after `d` (a sleeping helper thread fires it).
-fn timer(d: Duration) -> impl std::future::Future<Output = ()> {
-    let (tx, rx) = futures::channel::oneshot::channel::<()>();
-    let spawned = std::thread::Builder::new()
-        .name("ros2-timer".into())
-        .spawn(move || {
-            std::thread::sleep(d);
-            let _ = tx.send(());
-        })
-        .is_ok();
-    async move {
-        if spawned {
-            let _ = rx.await;
-        }
-    }
+    dp: DomainParticipant,
 }
 
 impl<Req: RosMessage, Resp: RosMessage> ServiceClient<Req, Resp> for RosClient<Req, Resp> {
     fn wait_ready(&mut self, timeout: Duration) -> bool {
-        let node = lock(&self.node);
-        let ready = std::pin::pin!(self.client.wait_for_service(&node));
-        let expired = std::pin::pin!(timer(timeout));
-        matches!(
-            futures::executor::block_on(futures::future::select(ready, expired)),
-            futures::future::Either::Left(_)
-        )
+        // ros2-client's `wait_for_service` does not know a client's own writer, so readiness
+        // is read off discovery: a reader of the request topic and a writer of the reply
+        // topic exist (`rq/<name>Request`, `rr/<name>Reply`, ROS 2 service mapping).
+        let request = format!("rq{}Request", self.name);
+        let reply = format!("rr{}Reply", self.name);
+        let deadline = Instant::now() + timeout;
+        loop {
+            let ready = {
+                let dp = &self.dp;
+                dp.discovered_readers()
+                    .iter()
+                    .any(|r| r.subscription_topic_data.topic_name == request)
+                    && dp
+                        .discovered_writers()
+                        .iter()
+                        .any(|w| w.publication_topic_data.topic_name == reply)
+            };
+            if ready {
+                return true;
+            }
+            if Instant::now() >= deadline {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
     }
     fn call(&mut self, request: Req, timeout: Duration) -> Result<Resp, TransportError> {
         let err = |detail: String| TransportError::Send {
@@ -520,7 +528,7 @@ impl Transport for Ros2Transport {
         Ok(Box::new(RosClient {
             name: name.into(),
             client,
-            node: self.node.clone(),
+            dp: self.dp.clone(),
         }))
     }
     fn clock_publisher(
