@@ -282,12 +282,24 @@ struct RosPub<M: RosMessage> {
     topic: String,
     publisher: ros2_client::Publisher<M>,
     node: Arc<Mutex<Node>>,
+    dp: DomainParticipant,
 }
 impl<M: RosMessage> Publisher<M> for RosPub<M> {
     fn id(&self) -> WriterId {
         gid_writer_id(self.publisher.gid())
     }
     fn matched(&self) -> usize {
+        // ros2-client logs an error for a writer that has never been matched; ask only once
+        // discovery has seen a reader of the topic at all.
+        let dds = format!("rt{}", self.topic);
+        if !self
+            .dp
+            .discovered_readers()
+            .iter()
+            .any(|r| r.subscription_topic_data.topic_name == dds)
+        {
+            return 0;
+        }
         self.publisher.get_subscription_count(&lock(&self.node))
     }
     fn publish(&mut self, msg: &M) -> Result<(), TransportError> {
@@ -311,6 +323,7 @@ struct RosSub<M: RosMessage> {
     poll: Poll,
     events: Events,
     node: Arc<Mutex<Node>>,
+    dp: DomainParticipant,
 }
 impl<M: RosMessage> RosSub<M> {
     fn err(&self, e: impl std::fmt::Debug) -> TransportError {
@@ -323,6 +336,16 @@ impl<M: RosMessage> RosSub<M> {
 }
 impl<M: RosMessage> Subscriber<M> for RosSub<M> {
     fn matched(&self) -> usize {
+        // As for publishers: only once discovery has seen a writer of the topic.
+        let dds = format!("rt{}", self.topic);
+        if !self
+            .dp
+            .discovered_writers()
+            .iter()
+            .any(|w| w.publication_topic_data.topic_name == dds)
+        {
+            return 0;
+        }
         self.sub.get_publisher_count(&lock(&self.node))
     }
     fn try_recv_from(&mut self) -> Result<Option<(M, WriterId)>, TransportError> {
@@ -470,6 +493,7 @@ impl Transport for Ros2Transport {
             topic: topic.into(),
             publisher,
             node: self.node.clone(),
+            dp: self.dp.clone(),
         }))
     }
     fn subscriber<M: RosMessage>(
@@ -496,6 +520,7 @@ impl Transport for Ros2Transport {
             poll,
             events: Events::with_capacity(16),
             node: self.node.clone(),
+            dp: self.dp.clone(),
         }))
     }
     fn service_server<Req: RosMessage, Resp: RosMessage>(
