@@ -92,7 +92,8 @@ impl NetworkConfig {
 pub struct Ros2Transport {
     net: NetworkConfig,
     dp: DomainParticipant,
-    node: Arc<Mutex<Node>>,
+    // Dropped by hand in `Drop`, before the spinner thread is joined.
+    node: std::mem::ManuallyDrop<Arc<Mutex<Node>>>,
     spinner: Option<std::thread::JoinHandle<()>>,
 }
 
@@ -142,7 +143,7 @@ impl Ros2Transport {
         Ok(Ros2Transport {
             net,
             dp: ctx.domain_participant(),
-            node: Arc::new(Mutex::new(node)),
+            node: std::mem::ManuallyDrop::new(Arc::new(Mutex::new(node))),
             spinner: Some(handle),
         })
     }
@@ -150,14 +151,16 @@ impl Ros2Transport {
 
 impl Drop for Ros2Transport {
     fn drop(&mut self) {
-        // Endpoints hold the node too. When they are gone, the node is dropped right after
-        // this and its own `Drop` stops the spinner thread (which then ends by itself);
-        // otherwise stop the spinner here and wait for it.
+        // Endpoints hold the node too. When they are gone, dropping the node stops its
+        // spinner (its own `Drop`); otherwise stop the spinner explicitly. Then wait for the
+        // spinner thread, so that its readers go before the participant does.
         if Arc::strong_count(&self.node) > 1 {
             lock(&self.node).stop_spinner();
-            if let Some(h) = self.spinner.take() {
-                let _ = h.join();
-            }
+        }
+        // SAFETY: `self.node` is not used after this point.
+        unsafe { std::mem::ManuallyDrop::drop(&mut self.node) };
+        if let Some(h) = self.spinner.take() {
+            let _ = h.join();
         }
     }
 }
@@ -492,7 +495,7 @@ impl Transport for Ros2Transport {
         Ok(Box::new(RosPub {
             topic: topic.into(),
             publisher,
-            node: self.node.clone(),
+            node: Arc::clone(&self.node),
             dp: self.dp.clone(),
         }))
     }
@@ -519,7 +522,7 @@ impl Transport for Ros2Transport {
             sub,
             poll,
             events: Events::with_capacity(16),
-            node: self.node.clone(),
+            node: Arc::clone(&self.node),
             dp: self.dp.clone(),
         }))
     }
