@@ -38,6 +38,44 @@ pub enum Command {
     ValidateSeed(ValidateSeedArgs),
     /// Run a maneuver sweep against the built-in simulated rig over ROS 2, record and report.
     Sweep(SweepArgs),
+    /// Inspect or repair a recording (rosbag2 folder).
+    Bag(BagArgs),
+}
+
+/// `robofly bag`.
+#[derive(Debug, Args)]
+pub struct BagArgs {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: BagCommand,
+}
+
+/// The `robofly bag` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum BagCommand {
+    /// Files, topics, counts, time range, metadata records, attachments and whether the bag
+    /// is complete (cheap: reads the summary of finished files).
+    Info(BagInfoArgs),
+    /// Recover a bag whose writer died: rewrite every damaged .mcap with all its complete
+    /// records (the original is kept as `<file>.damaged`) and rewrite metadata.yaml.
+    Repair(BagRepairArgs),
+}
+
+/// `robofly bag info`.
+#[derive(Debug, Args)]
+pub struct BagInfoArgs {
+    /// The bag folder (or one .mcap file).
+    pub bag: PathBuf,
+    /// Exit with an error if the bag is not complete.
+    #[arg(long)]
+    pub check: bool,
+}
+
+/// `robofly bag repair`.
+#[derive(Debug, Args)]
+pub struct BagRepairArgs {
+    /// The bag folder.
+    pub bag: PathBuf,
 }
 
 /// `robofly sweep`.

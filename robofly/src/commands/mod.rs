@@ -2,6 +2,7 @@
 
 use crate::cli::Command;
 
+pub mod bag;
 mod common;
 pub use common::describe as describe_maneuver;
 pub mod fit;
@@ -20,5 +21,6 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Fit(a) => fit::run(&a),
         Command::ValidateSeed(a) => validate_seed::run(&a),
         Command::Sweep(a) => sweep::run(&a),
+        Command::Bag(a) => bag::run(&a),
     }
 }

@@ -1,23 +1,64 @@
-//! Recording: a rosbag2 folder (`metadata.yaml` + one `.mcap` file) with ROS 2 CDR payloads
-//! and `ros2msg` schemas for every topic, plus the run's configuration and sweep definition
-//! as MCAP metadata and attachments.
+//! Recording: a rosbag2 folder (`metadata.yaml` + one or more `.mcap` files) with ROS 2 CDR
+//! payloads and `ros2msg` schemas for every topic, plus the run's configuration and sweep
+//! definition as MCAP metadata and attachments.
 //!
 //! The folder is readable by `ros2 bag info/play`, Foxglove, the Python `mcap` +
-//! `mcap-ros2-support` decoders and `rosbags` (tested in `tests/tests/ros2_record_readers.rs`).
+//! `mcap-ros2-support` decoders and `rosbags` (tested in `tests/tests/ros2_record_readers.rs`
+//! and `tests/tests/bag_durability.rs`).
+//!
+//! Durability ([`BagWriter`]): `metadata.yaml` from the start, bounded chunks,
+//! [`BagWriter::checkpoint`] (close chunk, fsync), finish on drop, append as a new file.
+//! Recovery ([`repair_bag`]): every complete record of a file cut off at any byte.
+//! Reading ([`BagReader`]): all files in order, streamed.
+//!
+//! ```no_run
+//! use robofly::record::{BagReader, BagWriter, repair_bag};
+//! use robofly::wire::Clock;
+//! # fn main() -> Result<(), robofly::record::RecordError> {
+//! let mut bag = BagWriter::create("runs/x/bag")?;
+//! bag.add_topic::<Clock>("/clock", "")?;
+//! bag.write("/clock", 5, &Clock::default())?;
+//! bag.checkpoint()?; // survives a SIGKILL from here on
+//! drop(bag); // an error path: the bag is finished all the same
+//!
+//! repair_bag("runs/x/bag")?; // after a kill: a no-op on a complete bag
+//! let mut bag = BagWriter::append("runs/x/bag")?; // runs/x/bag/bag_1.mcap
+//! bag.write("/clock", 6, &Clock::default())?;
+//! bag.finish()?;
+//! for m in BagReader::open("runs/x/bag")?.messages() {
+//!     let m = m?;
+//!     let c: Clock = m.decode()?;
+//!     println!("{} {} {:?}", m.file_index, m.topic(), c);
+//! }
+//! # Ok(())
+//! # }
+//! ```
 
-use crate::wire::{self, RosMessage};
-use serde::Serialize;
-use std::borrow::Cow;
-use std::collections::{BTreeMap, HashMap};
-use std::fs::File;
-use std::io::BufWriter;
-use std::path::{Path, PathBuf};
+pub mod info;
+pub mod inspect;
+pub mod reader;
+pub mod repair;
+pub mod scan;
+pub mod writer;
+
+pub use inspect::{BagStatus, FileReport, inspect_bag};
+pub use reader::{
+    BagAttachment, BagChannel, BagMessage, BagMetadata, BagReader, read_wrench_batches,
+    read_wrench_batches_by_file,
+};
+pub use repair::{RepairReport, recover, repair_bag, repair_file};
+pub use scan::Tail;
+pub use writer::{BagOptions, BagWriter};
+
+use crate::wire;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
 
 /// Errors of the recorder.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
-    /// The bag folder or a file in it could not be created or written.
-    #[error("cannot write {path}: {source}")]
+    /// The bag folder or a file in it could not be created, read or written.
+    #[error("cannot access {path}: {source}")]
     Io {
         /// File or folder.
         path: PathBuf,
@@ -48,19 +89,53 @@ pub enum RecordError {
         /// Type requested now.
         requested: String,
     },
-    /// A message could not be encoded.
+    /// A message could not be encoded or decoded.
     #[error(transparent)]
     Wire(#[from] wire::WireError),
     /// metadata.yaml could not be serialized.
     #[error("cannot serialize metadata.yaml: {0}")]
     Yaml(#[from] serde_yaml::Error),
-}
-
-struct TopicEntry {
-    channel_id: u16,
-    type_name: String,
-    qos_yaml: String,
-    count: u64,
+    /// metadata.yaml does not parse.
+    #[error("{path} does not parse: {source}")]
+    BadMetadataYaml {
+        /// The file.
+        path: PathBuf,
+        /// Parser error.
+        source: serde_yaml::Error,
+    },
+    /// The writer was already finished (a write after a failed finish).
+    #[error("the recording is already finished")]
+    Finished,
+    /// The path is not a bag folder (no folder, or no `.mcap` file in it).
+    #[error("{0} is not a rosbag2 folder with .mcap files")]
+    NotABag(PathBuf),
+    /// metadata.yaml lists a file that is not there.
+    #[error("metadata.yaml lists {0}, which does not exist")]
+    MissingFile(PathBuf),
+    /// A file does not start with the MCAP magic.
+    #[error("{0} is not an MCAP file")]
+    NotMcap(PathBuf),
+    /// A file is not complete (its writer died) or has a damaged chunk.
+    #[error("{file} is incomplete ({tail}); run `robofly bag repair` on its folder")]
+    NeedsRepair {
+        /// The file.
+        file: PathBuf,
+        /// How it ends.
+        tail: Tail,
+    },
+    /// A record that should be there is not valid.
+    #[error("{path}: bad record at byte {offset}: {reason}")]
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// Byte offset.
+        offset: u64,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A running writer holds the file.
+    #[error("{0} is being written by a running process")]
+    InUse(PathBuf),
 }
 
 /// What a finished recording holds.
@@ -68,336 +143,20 @@ struct TopicEntry {
 pub struct BagSummary {
     /// The bag folder.
     pub dir: PathBuf,
-    /// The .mcap file.
+    /// The .mcap file this writer wrote (the last of [`Self::files`]).
     pub mcap_path: PathBuf,
-    /// Messages per topic.
+    /// All .mcap files of the bag in order.
+    pub files: Vec<PathBuf>,
+    /// Messages per topic over all files.
     pub message_counts: BTreeMap<String, u64>,
-    /// Earliest log time (ns).
+    /// Earliest log time over all files (ns).
     pub start_ns: u64,
-    /// Latest minus earliest log time (ns).
+    /// Latest minus earliest log time over all files (ns).
     pub duration_ns: u64,
 }
 
-/// Writes one rosbag2 folder.
-pub struct BagWriter {
-    dir: PathBuf,
-    mcap_path: PathBuf,
-    file_name: String,
-    writer: mcap::Writer<BufWriter<File>>,
-    topics: HashMap<String, TopicEntry>,
-    order: Vec<String>,
-    sequence: u32,
-    bounds: Option<(u64, u64)>,
-}
-
-impl BagWriter {
-    /// Create the bag folder `dir` (must not exist) with `<dirname>_0.mcap` inside.
-    pub fn create(dir: impl AsRef<Path>) -> Result<Self, RecordError> {
-        let dir = dir.as_ref().to_path_buf();
-        if dir.exists() {
-            return Err(RecordError::Exists(dir));
-        }
-        std::fs::create_dir_all(&dir).map_err(|source| RecordError::Io {
-            path: dir.clone(),
-            source,
-        })?;
-        let stem = dir
-            .file_name()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "robofly".into());
-        let file_name = format!("{stem}_0.mcap");
-        let mcap_path = dir.join(&file_name);
-        let file = File::create(&mcap_path).map_err(|source| RecordError::Io {
-            path: mcap_path.clone(),
-            source,
-        })?;
-        let writer = mcap::WriteOptions::new()
-            .profile("ros2")
-            .library(concat!("robofly ", env!("CARGO_PKG_VERSION")))
-            .compression(None)
-            .create(BufWriter::with_capacity(1 << 20, file))
-            .map_err(|source| RecordError::Mcap {
-                path: mcap_path.clone(),
-                source,
-            })?;
-        Ok(BagWriter {
-            dir,
-            mcap_path,
-            file_name,
-            writer,
-            topics: HashMap::new(),
-            order: Vec::new(),
-            sequence: 0,
-            bounds: None,
-        })
-    }
-
-    fn mcap_err(&self, source: mcap::McapError) -> RecordError {
-        RecordError::Mcap {
-            path: self.mcap_path.clone(),
-            source,
-        }
-    }
-
-    /// Add a topic of type `M` (ROS name, e.g. `/robofly/wrench`). `qos_yaml` is the
-    /// rosbag2 `offered_qos_profiles` text (may be empty). Adding the same topic again with
-    /// the same type is a no-op.
-    pub fn add_topic<M: RosMessage>(
-        &mut self,
-        topic: &str,
-        qos_yaml: &str,
-    ) -> Result<(), RecordError> {
-        let type_name = M::type_name();
-        if let Some(e) = self.topics.get(topic) {
-            if e.type_name == type_name {
-                return Ok(());
-            }
-            return Err(RecordError::TypeConflict {
-                topic: topic.into(),
-                existing: e.type_name.clone(),
-                requested: type_name,
-            });
-        }
-        let schema = M::schema_text();
-        let schema_id = self
-            .writer
-            .add_schema(&type_name, "ros2msg", schema.as_bytes())
-            .map_err(|e| self.mcap_err(e))?;
-        let mut meta = BTreeMap::new();
-        meta.insert("offered_qos_profiles".to_string(), qos_yaml.to_string());
-        let channel_id = self
-            .writer
-            .add_channel(schema_id, topic, "cdr", &meta)
-            .map_err(|e| self.mcap_err(e))?;
-        self.topics.insert(
-            topic.to_string(),
-            TopicEntry {
-                channel_id,
-                type_name,
-                qos_yaml: qos_yaml.to_string(),
-                count: 0,
-            },
-        );
-        self.order.push(topic.to_string());
-        Ok(())
-    }
-
-    /// Write one message, encoded as CDR, at `log_time_ns` (ns since the clock's epoch).
-    pub fn write<M: RosMessage>(
-        &mut self,
-        topic: &str,
-        log_time_ns: u64,
-        msg: &M,
-    ) -> Result<(), RecordError> {
-        let bytes = wire::encode(msg)?;
-        self.write_serialized(topic, log_time_ns, &bytes)
-    }
-
-    /// Write one already serialized payload (encapsulation header + CDR).
-    pub fn write_serialized(
-        &mut self,
-        topic: &str,
-        log_time_ns: u64,
-        payload: &[u8],
-    ) -> Result<(), RecordError> {
-        let entry = self
-            .topics
-            .get_mut(topic)
-            .ok_or_else(|| RecordError::UnknownTopic(topic.into()))?;
-        entry.count += 1;
-        let header = mcap::records::MessageHeader {
-            channel_id: entry.channel_id,
-            sequence: self.sequence,
-            log_time: log_time_ns,
-            publish_time: log_time_ns,
-        };
-        self.sequence = self.sequence.wrapping_add(1);
-        self.bounds = Some(match self.bounds {
-            None => (log_time_ns, log_time_ns),
-            Some((a, b)) => (a.min(log_time_ns), b.max(log_time_ns)),
-        });
-        let r = self.writer.write_to_known_channel(&header, payload);
-        r.map_err(|e| self.mcap_err(e))
-    }
-
-    /// Store a string map as an MCAP metadata record named `name`.
-    pub fn write_metadata(
-        &mut self,
-        name: &str,
-        entries: BTreeMap<String, String>,
-    ) -> Result<(), RecordError> {
-        let r = self.writer.write_metadata(&mcap::records::Metadata {
-            name: name.to_string(),
-            metadata: entries,
-        });
-        r.map_err(|e| self.mcap_err(e))
-    }
-
-    /// Store a file as an MCAP attachment (e.g. `run.toml`, `application/toml`).
-    pub fn attach(
-        &mut self,
-        name: &str,
-        media_type: &str,
-        log_time_ns: u64,
-        data: &[u8],
-    ) -> Result<(), RecordError> {
-        let r = self.writer.attach(&mcap::Attachment {
-            log_time: log_time_ns,
-            create_time: log_time_ns,
-            name: name.to_string(),
-            media_type: media_type.to_string(),
-            data: Cow::Borrowed(data),
-        });
-        r.map_err(|e| self.mcap_err(e))
-    }
-
-    /// Store the run's configuration and sweep definition: each as an attachment
-    /// (`config/run.toml`, `config/sweep.toml`) and together as the metadata record
-    /// `robofly.run` (keys `config`, `sweep`, `robofly_version`).
-    pub fn write_run_info(
-        &mut self,
-        config_toml: &str,
-        sweep_toml: Option<&str>,
-    ) -> Result<(), RecordError> {
-        self.attach(
-            "config/run.toml",
-            "application/toml",
-            0,
-            config_toml.as_bytes(),
-        )?;
-        let mut meta = BTreeMap::new();
-        meta.insert("config".to_string(), config_toml.to_string());
-        if let Some(s) = sweep_toml {
-            self.attach("config/sweep.toml", "application/toml", 0, s.as_bytes())?;
-            meta.insert("sweep".to_string(), s.to_string());
-        }
-        meta.insert("robofly_version".into(), env!("CARGO_PKG_VERSION").into());
-        self.write_metadata("robofly.run", meta)
-    }
-
-    /// Messages written so far on `topic`.
-    pub fn count(&self, topic: &str) -> u64 {
-        self.topics.get(topic).map_or(0, |e| e.count)
-    }
-
-    /// Finish the .mcap file (summary, indexes) and write `metadata.yaml`.
-    pub fn finish(mut self) -> Result<BagSummary, RecordError> {
-        let r = self.writer.finish();
-        r.map_err(|e| self.mcap_err(e))?;
-        let (start_ns, end_ns) = self.bounds.unwrap_or((0, 0));
-        let duration_ns = end_ns - start_ns;
-        let total: u64 = self.topics.values().map(|e| e.count).sum();
-        let topics: Vec<TopicWithCount> = self
-            .order
-            .iter()
-            .filter_map(|t| self.topics.get(t).map(|e| (t, e)))
-            .map(|(t, e)| TopicWithCount {
-                topic_metadata: TopicMetadata {
-                    name: t.clone(),
-                    r#type: e.type_name.clone(),
-                    serialization_format: "cdr".into(),
-                    offered_qos_profiles: e.qos_yaml.clone(),
-                    type_description_hash: String::new(),
-                },
-                message_count: e.count,
-            })
-            .collect();
-        let info = BagInfoFile {
-            rosbag2_bagfile_information: BagInfo {
-                version: 9,
-                storage_identifier: "mcap".into(),
-                duration: Nanos {
-                    nanoseconds: duration_ns,
-                },
-                starting_time: SinceEpoch {
-                    nanoseconds_since_epoch: start_ns,
-                },
-                message_count: total,
-                topics_with_message_count: topics,
-                compression_format: String::new(),
-                compression_mode: String::new(),
-                relative_file_paths: vec![self.file_name.clone()],
-                files: vec![FileInfo {
-                    path: self.file_name.clone(),
-                    starting_time: SinceEpoch {
-                        nanoseconds_since_epoch: start_ns,
-                    },
-                    duration: Nanos {
-                        nanoseconds: duration_ns,
-                    },
-                    message_count: total,
-                }],
-                custom_data: BTreeMap::new(),
-                ros_distro: "jazzy".into(),
-            },
-        };
-        let yaml = serde_yaml::to_string(&info)?;
-        let meta_path = self.dir.join("metadata.yaml");
-        std::fs::write(&meta_path, yaml).map_err(|source| RecordError::Io {
-            path: meta_path,
-            source,
-        })?;
-        Ok(BagSummary {
-            dir: self.dir.clone(),
-            mcap_path: self.mcap_path.clone(),
-            message_counts: self
-                .topics
-                .iter()
-                .map(|(k, v)| (k.clone(), v.count))
-                .collect(),
-            start_ns,
-            duration_ns,
-        })
-    }
-}
-
-#[derive(Serialize)]
-struct BagInfoFile {
-    rosbag2_bagfile_information: BagInfo,
-}
-#[derive(Serialize)]
-struct BagInfo {
-    version: u32,
-    storage_identifier: String,
-    duration: Nanos,
-    starting_time: SinceEpoch,
-    message_count: u64,
-    topics_with_message_count: Vec<TopicWithCount>,
-    compression_format: String,
-    compression_mode: String,
-    relative_file_paths: Vec<String>,
-    files: Vec<FileInfo>,
-    custom_data: BTreeMap<String, String>,
-    ros_distro: String,
-}
-#[derive(Serialize)]
-struct Nanos {
-    nanoseconds: u64,
-}
-#[derive(Serialize)]
-struct SinceEpoch {
-    nanoseconds_since_epoch: u64,
-}
-#[derive(Serialize)]
-struct TopicWithCount {
-    topic_metadata: TopicMetadata,
-    message_count: u64,
-}
-#[derive(Serialize)]
-struct TopicMetadata {
-    name: String,
-    r#type: String,
-    serialization_format: String,
-    offered_qos_profiles: String,
-    type_description_hash: String,
-}
-#[derive(Serialize)]
-struct FileInfo {
-    path: String,
-    starting_time: SinceEpoch,
-    duration: Nanos,
-    message_count: u64,
-}
+#[cfg(test)]
+mod durability_tests;
 
 #[cfg(test)]
 mod tests {
