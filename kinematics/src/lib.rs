@@ -5,6 +5,7 @@
 //!   evaluation of angles and their time derivatives.
 //! * [`fit`] — restricted least-squares fit of sampled angles, periodic closure, weighted average.
 //! * [`seed`] — loading the seed's global wingbeat and trend tables from TOML text.
+//! * [`trend`] — the seed's maneuver and trend-table types (used by [`seed`] and [`maneuver`]).
 //! * [`maneuver`] — the maneuvering flight model `a = a_glob + b·F*`.
 //! * [`frames`] — body, stroke-plane and wing frames, wing angular velocity and acceleration.
 //! * [`planform`] — wing planform (chord distribution) and blade elements.
@@ -30,5 +31,6 @@ pub mod nondim;
 pub mod planform;
 pub mod quasi_steady;
 pub mod seed;
+pub mod trend;
 pub mod validation;
 pub mod wingbeat;

@@ -12,7 +12,8 @@
 use thiserror::Error;
 use toml::{Table, Value};
 
-use crate::maneuver::{
+pub use crate::trend::Provenance;
+use crate::trend::{
     Appendix, DamagedTable, Maneuver, Repair, TableStatus, TrendFile, TrendRange, TrendTable,
 };
 use crate::wingbeat::{Angle, PerAngle, PerWing, Stroke, StrokeCoeffs, Wing, WingCoeffs, Wingbeat};
@@ -416,25 +417,6 @@ pub fn seed_count(angle: Angle) -> usize {
     angle.seed_order() + 1
 }
 
-/// Where a data set comes from in the seed.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Provenance {
-    /// The document (title, year).
-    pub document: String,
-    /// The seed text file name.
-    pub seed_file: String,
-    /// The table number and caption as printed.
-    pub table: String,
-    /// The thesis section or appendix.
-    pub section: String,
-    /// First and last seed line of the table.
-    pub seed_lines: Vec<usize>,
-    /// Units of the coefficients.
-    pub units: String,
-    /// Free-form remarks (transcription, repairs).
-    pub notes: String,
-}
-
 pub(crate) fn parse_provenance(node: &Node<'_>) -> Result<Provenance, SeedError> {
     node.only(&[
         "document",
@@ -544,7 +526,7 @@ pub fn parse_trend_table(text: &str, file: &str) -> Result<TrendFile, SeedError>
         "repairs",
     ])?;
     let mname = root.str("maneuver")?;
-    let maneuver = Maneuver::from_name(mname).map_err(|_| {
+    let maneuver = Maneuver::parse(mname).ok_or_else(|| {
         root.bad_choice(
             "maneuver",
             mname,
