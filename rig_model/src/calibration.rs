@@ -341,7 +341,6 @@ impl WingCalibration {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
-    use proptest::prelude::*;
 
     fn table() -> CalibrationTable {
         CalibrationTable::new(
@@ -441,14 +440,15 @@ mod tests {
         }
     }
 
-    proptest! {
-        #[test]
-        fn inverse_round_trips(frac in 0.0f64..1.0) {
-            let t = table();
-            let (lo, hi) = t.angle_range();
-            let a = lo + frac * (hi - lo);
+    #[test]
+    fn inverse_round_trips() {
+        // A dense grid (the crate stays free of random-number dependencies).
+        let t = table();
+        let (lo, hi) = t.angle_range();
+        for k in 0..=10_000 {
+            let a = (lo + k as f64 / 10_000.0 * (hi - lo)).min(hi);
             let p = t.pulse(a).unwrap();
-            prop_assert!((t.angle(p) - a).abs() < 1e-12);
+            assert!((t.angle(p) - a).abs() < 1e-12, "{a}");
         }
     }
 }

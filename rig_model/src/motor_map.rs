@@ -8,8 +8,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::calibration::WingCalibration;
-use crate::config::{RigConfig, StrokeWiring};
-use crate::stepper::StepperConfig;
+use crate::config::{RigHardware, StepperConfig, StrokeWiring};
 
 /// Errors of the motor map.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -106,22 +105,19 @@ pub struct MotorMap {
 
 impl MotorMap {
     /// The map of a rig configuration.
-    pub fn new(cfg: &RigConfig) -> Self {
-        let a = &cfg.actuators;
+    pub fn new(cfg: &impl RigHardware) -> Self {
+        let (dev, rot, g) = (cfg.deviation_servo(), cfg.rotation_servo(), cfg.geometry());
         MotorMap {
-            stepper: a.stepper.clone(),
-            wiring: a.stroke_wiring.clone(),
-            calibration: cfg.calibration.clone(),
-            stroke_limit: cfg.geometry.stroke_limit,
-            deviation_limit: cfg.geometry.deviation_limit,
-            rotation_limits: cfg.geometry.rotation_limits,
+            stepper: cfg.stepper().clone(),
+            wiring: cfg.stroke_wiring().clone(),
+            calibration: cfg.calibration().clone(),
+            stroke_limit: g.stroke_limit,
+            deviation_limit: g.deviation_limit,
+            rotation_limits: g.rotation_limits,
             pulse_range: PerAngle {
                 stroke: (f64::NEG_INFINITY, f64::INFINITY),
-                deviation: (
-                    a.deviation_servo.pulse_min_us,
-                    a.deviation_servo.pulse_max_us,
-                ),
-                rotation: (a.rotation_servo.pulse_min_us, a.rotation_servo.pulse_max_us),
+                deviation: (dev.pulse_min_us, dev.pulse_max_us),
+                rotation: (rot.pulse_min_us, rot.pulse_max_us),
             },
         }
     }
@@ -261,11 +257,11 @@ impl MotorMap {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use proptest::prelude::*;
+    use crate::config::HardwareConfig;
 
     #[test]
     fn limits_are_errors() {
-        let m = MotorMap::new(&RigConfig::default());
+        let m = MotorMap::new(&HardwareConfig::default());
         let e = m.stroke_index(Wing::Left, 95f64.to_radians()).unwrap_err();
         assert!(e.to_string().contains("left wing stroke"), "{e}");
         let e = m
@@ -274,19 +270,29 @@ mod tests {
         assert!(matches!(e, MotorMapError::BeyondLimit { .. }));
     }
 
-    proptest! {
-        #[test]
-        fn round_trip_within_quantisation(phi in -1.5f64..1.5, th in -0.5f64..0.5, eta in 0.2f64..2.9,
-                                          left in any::<bool>()) {
-            let cfg = RigConfig::default();
-            let m = MotorMap::new(&cfg);
-            let w = if left { Wing::Left } else { Wing::Right };
-            let a = PerAngle { stroke: phi, deviation: th, rotation: eta };
-            let c = m.wing_command(w, &a).unwrap();
-            let b = m.angles_of(w, &c);
-            prop_assert!((b.stroke - phi).abs() <= 0.5 * cfg.actuators.stepper.wing_step_angle() + 1e-12);
-            prop_assert!((b.deviation - th).abs() < 1e-12);
-            prop_assert!((b.rotation - eta).abs() < 1e-12);
+    #[test]
+    fn round_trip_within_quantisation() {
+        // A grid over the joint ranges (the crate stays free of random-number dependencies).
+        let cfg = HardwareConfig::default();
+        let m = MotorMap::new(&cfg);
+        let half_step = 0.5 * cfg.actuators.stepper.wing_step_angle() + 1e-12;
+        for w in Wing::BOTH {
+            for i in 0..=40 {
+                for j in 0..=10 {
+                    for k in 0..=10 {
+                        let a = PerAngle {
+                            stroke: -1.5 + 3.0 * i as f64 / 40.0 + 1e-5 * j as f64,
+                            deviation: -0.5 + 0.1 * j as f64,
+                            rotation: 0.2 + 0.27 * k as f64,
+                        };
+                        let c = m.wing_command(w, &a).unwrap();
+                        let b = m.angles_of(w, &c);
+                        assert!((b.stroke - a.stroke).abs() <= half_step);
+                        assert!((b.deviation - a.deviation).abs() < 1e-12);
+                        assert!((b.rotation - a.rotation).abs() < 1e-12);
+                    }
+                }
+            }
         }
     }
 }

@@ -5,7 +5,6 @@
 //! The default rig file is `config/rig/robofly.toml`; the servo calibration tables are
 //! `config/rig/servo_calibration_{left,right}.toml` ([`crate::calibration::WingCalibration`]).
 
-use kinematics::planform::Planform;
 use kinematics::wingbeat::{PerWing, Wing};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -13,8 +12,10 @@ use thiserror::Error;
 use crate::calibration::{CalibrationError, WingCalibration};
 use crate::faults::ActuatorFault;
 use crate::sensor::SensorConfig;
-use crate::servo::ServoConfig;
-use crate::stepper::StepperConfig;
+pub use rig_model::config::{
+    ActuatorHardware, FluidConfig, GeometryConfig, HardwareConfig, RigHardware, ServoConfig,
+    StepperConfig, StrokeWiring, WingConfig,
+};
 
 /// Errors of the rig configuration.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -48,114 +49,15 @@ pub enum ConfigError {
     Sensor(String),
 }
 
-/// Geometry of the rig: wing joints, stroke plane, sensor frame, gravity, joint limits.
-///
-/// Frames: the **rig frame** has its origin midway between the two wing joints, `x` forward,
-/// `y` towards the right wing, `z` down (it is the kinematics crate's body frame of the robot,
-/// [`kinematics::frames::BodyGeometry::robot`]). The stroke-plane frame is the rig frame turned
-/// about `y` by `stroke_plane_angle` (0: horizontal stroke plane, stroke axes vertical). The
-/// **sensor frame** has its origin at `sensor_position_m` (rig coordinates) and axes
-/// `R = R_z(yaw)·R_y(pitch)·R_x(roll)` (columns: sensor axes in rig coordinates).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct GeometryConfig {
-    /// Distance between the two (parallel) stroke axes (m). Seed §3.2: 0.11 m.
-    pub joint_separation_m: f64,
-    /// Stroke-plane angle β about the rig `y` axis (rad; `stroke_plane_angle_deg`).
-    #[serde(rename = "stroke_plane_angle_deg", with = "crate::units::deg")]
-    pub stroke_plane_angle: f64,
-    /// Sensor origin in rig coordinates (m). Default 0.35 m above the joints.
-    pub sensor_position_m: [f64; 3],
-    /// Sensor orientation roll, pitch, yaw (rad; `sensor_orientation_deg`).
-    #[serde(rename = "sensor_orientation_deg", with = "crate::units::deg3")]
-    pub sensor_orientation: [f64; 3],
-    /// Gravitational acceleration (m/s²).
-    pub gravity_m_s2: f64,
-    /// Direction of gravity in rig coordinates (unit vector; +z = rig level).
-    pub gravity_direction: [f64; 3],
-    /// Stroke limit |φ| (rad; `stroke_limit_deg`). Seed §9.3: 90°.
-    #[serde(rename = "stroke_limit_deg", with = "crate::units::deg")]
-    pub stroke_limit: f64,
-    /// Deviation limit |θ| (rad; `deviation_limit_deg`). Seed §9.3: 30°.
-    #[serde(rename = "deviation_limit_deg", with = "crate::units::deg")]
-    pub deviation_limit: f64,
-    /// Rotation limits η ∈ [min, max] (rad; `rotation_limits_deg`).
-    #[serde(rename = "rotation_limits_deg", with = "deg2")]
-    pub rotation_limits: [f64; 2],
-}
-
-mod deg2 {
-    use serde::{Deserialize, Deserializer, Serialize, Serializer};
-    pub fn serialize<S: Serializer>(v: &[f64; 2], s: S) -> Result<S::Ok, S::Error> {
-        [v[0].to_degrees(), v[1].to_degrees()].serialize(s)
-    }
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
-        let v = <[f64; 2]>::deserialize(d)?;
-        Ok([v[0].to_radians(), v[1].to_radians()])
-    }
-}
-
-impl Default for GeometryConfig {
-    fn default() -> Self {
-        GeometryConfig {
-            joint_separation_m: 0.11,
-            stroke_plane_angle: 0.0,
-            sensor_position_m: [0.0, 0.0, -0.35],
-            sensor_orientation: [0.0, 0.0, 30f64.to_radians()],
-            gravity_m_s2: 9.81,
-            gravity_direction: [0.0, 0.0, 1.0],
-            stroke_limit: 90f64.to_radians(),
-            deviation_limit: 30f64.to_radians(),
-            rotation_limits: [0.0, std::f64::consts::PI],
-        }
-    }
-}
-
-/// The wing: planform, plate thickness and material, blade elements.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct WingConfig {
-    /// Planform (chord distribution); default [`Planform::robot`] (230 mm, r̂₂² = 0.35).
-    pub planform: Planform,
-    /// Number of blade elements (–).
-    pub n_elements: usize,
-    /// Plate thickness (m). Default 3 mm acrylic.
-    pub thickness_m: f64,
-    /// Plate density (kg/m³). Default acrylic (PMMA), 1180 kg/m³.
-    pub density_kg_m3: f64,
-    /// Position of the rotation (span) axis behind the leading edge, as a fraction of the local
-    /// chord (–). The chord of every element extends from `+f·c` (leading edge) to `−(1−f)·c`
-    /// (trailing edge) along the wing's `x` axis.
-    pub pitch_axis_from_leading_edge: f64,
-}
-
-impl Default for WingConfig {
-    fn default() -> Self {
-        WingConfig {
-            planform: Planform::robot(),
-            n_elements: 50,
-            thickness_m: 3.0e-3,
-            density_kg_m3: 1180.0,
-            pitch_axis_from_leading_edge: 0.25,
-        }
-    }
-}
-
-/// The fluid in the tank (seed §3.2: mineral oil at 25 °C).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct FluidConfig {
-    /// Density (kg/m³). Seed: 880.
-    pub density_kg_m3: f64,
-    /// Kinematic viscosity (m²/s). Seed: 115·10⁻⁶.
-    pub kinematic_viscosity_m2_s: f64,
-}
-
-impl Default for FluidConfig {
-    fn default() -> Self {
-        FluidConfig {
-            density_kg_m3: 880.0,
-            kinematic_viscosity_m2_s: 115e-6,
+impl From<rig_model::ConfigError> for ConfigError {
+    fn from(e: rig_model::ConfigError) -> Self {
+        match e {
+            rig_model::ConfigError::Parse { file, message } => ConfigError::Parse { file, message },
+            rig_model::ConfigError::Invalid { key, value, reason } => {
+                ConfigError::Invalid { key, value, reason }
+            }
+            rig_model::ConfigError::Calibration(c) => ConfigError::Calibration(c),
+            rig_model::ConfigError::Planform(p) => ConfigError::Planform(p),
         }
     }
 }
@@ -205,25 +107,6 @@ impl TruthConfig {
     }
 }
 
-/// How the stepper of a wing is wired to the stroke angle.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct StrokeWiring {
-    /// Step index at which φ = 0 (steps).
-    pub zero_index: i64,
-    /// +1 if the index grows with φ, −1 if it falls (a mirrored motor).
-    pub direction: i8,
-}
-
-impl Default for StrokeWiring {
-    fn default() -> Self {
-        StrokeWiring {
-            zero_index: 0,
-            direction: 1,
-        }
-    }
-}
-
 /// Actuators of both wings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -249,13 +132,7 @@ impl Default for ActuatorConfig {
         ActuatorConfig {
             ideal: false,
             stepper: StepperConfig::default(),
-            stroke_wiring: PerWing {
-                left: StrokeWiring {
-                    zero_index: 0,
-                    direction: -1,
-                },
-                right: StrokeWiring::default(),
-            },
+            stroke_wiring: rig_model::config::default_stroke_wiring(),
             deviation_servo: ServoConfig::default(),
             rotation_servo: ServoConfig::default(),
             max_substep_s: 5e-4,
@@ -349,125 +226,8 @@ impl RigConfig {
 
     /// Check every value; the error names the key.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let g = &self.geometry;
-        positive("geometry.joint_separation_m", g.joint_separation_m)?;
-        finite("geometry.stroke_plane_angle_deg", g.stroke_plane_angle)?;
-        for i in 0..3 {
-            finite(
-                &format!("geometry.sensor_position_m[{i}]"),
-                g.sensor_position_m[i],
-            )?;
-            finite(
-                &format!("geometry.sensor_orientation_deg[{i}]"),
-                g.sensor_orientation[i],
-            )?;
-        }
-        non_negative("geometry.gravity_m_s2", g.gravity_m_s2)?;
-        let n = g
-            .gravity_direction
-            .iter()
-            .map(|v| v * v)
-            .sum::<f64>()
-            .sqrt();
-        if !(n.is_finite() && (n - 1.0).abs() < 1e-6) {
-            return Err(invalid(
-                "geometry.gravity_direction",
-                n,
-                "must be a unit vector",
-            ));
-        }
-        positive("geometry.stroke_limit_deg", g.stroke_limit)?;
-        positive("geometry.deviation_limit_deg", g.deviation_limit)?;
-        if g.rotation_limits[0].partial_cmp(&g.rotation_limits[1]) != Some(std::cmp::Ordering::Less)
-        {
-            return Err(invalid(
-                "geometry.rotation_limits_deg",
-                g.rotation_limits[1].to_degrees(),
-                "max must exceed min",
-            ));
-        }
-        let w = &self.wing;
-        if w.n_elements == 0 {
-            return Err(invalid("wing.n_elements", 0.0, "must be ≥ 1"));
-        }
-        w.planform
-            .blade_elements(w.n_elements)
-            .map_err(|e| ConfigError::Planform(e.to_string()))?;
-        non_negative("wing.thickness_m", w.thickness_m)?;
-        non_negative("wing.density_kg_m3", w.density_kg_m3)?;
-        if !(0.0..=1.0).contains(&w.pitch_axis_from_leading_edge) {
-            return Err(invalid(
-                "wing.pitch_axis_from_leading_edge",
-                w.pitch_axis_from_leading_edge,
-                "must be in [0, 1]",
-            ));
-        }
-        non_negative("fluid.density_kg_m3", self.fluid.density_kg_m3)?;
-        positive(
-            "fluid.kinematic_viscosity_m2_s",
-            self.fluid.kinematic_viscosity_m2_s,
-        )?;
-        let a = &self.actuators;
-        let s = &a.stepper;
-        if s.steps_per_rev == 0
-            || s.full_steps_per_rev == 0
-            || s.steps_per_rev % s.full_steps_per_rev != 0
-        {
-            return Err(invalid(
-                "actuators.stepper.steps_per_rev",
-                s.steps_per_rev as f64,
-                "must be a positive multiple of full_steps_per_rev",
-            ));
-        }
-        if s.full_steps_per_rev % 4 != 0 {
-            return Err(invalid(
-                "actuators.stepper.full_steps_per_rev",
-                s.full_steps_per_rev as f64,
-                "must be a multiple of 4 (two-phase hybrid stepper)",
-            ));
-        }
-        positive("actuators.stepper.gear_ratio", s.gear_ratio)?;
-        positive("actuators.stepper.max_step_rate_hz", s.max_step_rate_hz)?;
-        positive("actuators.stepper.max_accel_steps_s2", s.max_accel_steps_s2)?;
-        positive("actuators.stepper.holding_torque_nm", s.holding_torque_nm)?;
-        non_negative("actuators.stepper.damping_ratio", s.damping_ratio)?;
-        for wing in Wing::BOTH {
-            let d = a.stroke_wiring.get(wing).direction;
-            if d != 1 && d != -1 {
-                return Err(invalid(
-                    &format!("actuators.stroke_wiring.{}.direction", wing.name()),
-                    d as f64,
-                    "must be +1 or -1",
-                ));
-            }
-        }
-        for (name, sv) in [
-            ("deviation_servo", &a.deviation_servo),
-            ("rotation_servo", &a.rotation_servo),
-        ] {
-            let k = |f: &str| format!("actuators.{name}.{f}");
-            positive(&k("pulse_min_us"), sv.pulse_min_us)?;
-            if sv.pulse_max_us.partial_cmp(&sv.pulse_min_us) != Some(std::cmp::Ordering::Greater) {
-                return Err(invalid(
-                    &k("pulse_max_us"),
-                    sv.pulse_max_us,
-                    "must exceed pulse_min_us",
-                ));
-            }
-            if !(sv.pulse_center_us >= sv.pulse_min_us && sv.pulse_center_us <= sv.pulse_max_us) {
-                return Err(invalid(
-                    &k("pulse_center_us"),
-                    sv.pulse_center_us,
-                    "must lie in [pulse_min_us, pulse_max_us]",
-                ));
-            }
-            positive(&k("update_rate_hz"), sv.update_rate_hz)?;
-            positive(&k("slew_rate_deg_s"), sv.slew_rate)?;
-            positive(&k("bandwidth_hz"), sv.bandwidth_hz)?;
-            positive(&k("damping_ratio"), sv.damping_ratio)?;
-            non_negative(&k("deadband_us"), sv.deadband_us)?;
-        }
-        positive("actuators.max_substep_s", a.max_substep_s)?;
+        rig_model::config::validate_hardware(self)?;
+        rig_model::config::positive("actuators.max_substep_s", self.actuators.max_substep_s)?;
         self.sensor
             .validate()
             .map_err(|e| ConfigError::Sensor(e.to_string()))?;
@@ -476,37 +236,48 @@ impl RigConfig {
         }
         Ok(())
     }
-}
 
-fn invalid(key: &str, value: f64, reason: &str) -> ConfigError {
-    ConfigError::Invalid {
-        key: key.into(),
-        value: value.to_string(),
-        reason: reason.into(),
+    /// The hardware sections of this configuration (what a real-rig controller loads).
+    pub fn hardware(&self) -> HardwareConfig {
+        HardwareConfig {
+            geometry: self.geometry.clone(),
+            wing: self.wing.clone(),
+            fluid: self.fluid.clone(),
+            actuators: ActuatorHardware {
+                stepper: self.actuators.stepper.clone(),
+                stroke_wiring: self.actuators.stroke_wiring.clone(),
+                deviation_servo: self.actuators.deviation_servo.clone(),
+                rotation_servo: self.actuators.rotation_servo.clone(),
+            },
+            calibration: self.calibration.clone(),
+        }
     }
 }
 
-fn finite(key: &str, v: f64) -> Result<(), ConfigError> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(invalid(key, v, "must be finite"))
+impl RigHardware for RigConfig {
+    fn geometry(&self) -> &GeometryConfig {
+        &self.geometry
     }
-}
-
-fn positive(key: &str, v: f64) -> Result<(), ConfigError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(invalid(key, v, "must be finite and > 0"))
+    fn wing(&self) -> &WingConfig {
+        &self.wing
     }
-}
-
-fn non_negative(key: &str, v: f64) -> Result<(), ConfigError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(invalid(key, v, "must be finite and ≥ 0"))
+    fn fluid(&self) -> &FluidConfig {
+        &self.fluid
+    }
+    fn stepper(&self) -> &StepperConfig {
+        &self.actuators.stepper
+    }
+    fn stroke_wiring(&self) -> &PerWing<StrokeWiring> {
+        &self.actuators.stroke_wiring
+    }
+    fn deviation_servo(&self) -> &ServoConfig {
+        &self.actuators.deviation_servo
+    }
+    fn rotation_servo(&self) -> &ServoConfig {
+        &self.actuators.rotation_servo
+    }
+    fn calibration(&self) -> &PerWing<WingCalibration> {
+        &self.calibration
     }
 }
 

@@ -5,10 +5,10 @@
 //! plate on a 6-axis force/torque sensor, and a truth model of the loads that is deliberately
 //! richer than the quasi-steady predictor of the `kinematics` crate.
 //!
-//! * [`calibration`] — servo pulse → angle tables (bias line + µs↔degree pairs).
+//! * [`calibration`], [`motor_map`], [`units`] — re-exported from `rig_model` (the hardware
+//!   model shared with the real rig): servo tables, joint angle → stepper index / servo pulse.
 //! * [`servo`] — digital servo: 50 Hz pulse frames, deadband, second-order response, slew limit.
 //! * [`stepper`] — open-loop stepper: step-rate/torque envelope, lost steps.
-//! * [`motor_map`] — joint angle → stepper index and servo pulse (shared with the real rig).
 //! * [`loads`] — the truth model: quasi-steady loads of the kinematics crate, added mass,
 //!   moving centre of pressure, Wagner lag, wing inertia, gravity and buoyancy; sensor frame.
 //! * [`sensor`] — the 6-axis force/torque transducer.
@@ -19,16 +19,16 @@
 //! The library is pure: no wall clock, no I/O. Simulated time advances only through `step`.
 #![warn(missing_docs)]
 
-pub mod calibration;
+pub use rig_model::calibration;
 pub mod config;
 pub mod faults;
 pub mod loads;
-pub mod motor_map;
+pub use rig_model::motor_map;
 pub mod rig;
 pub mod sensor;
 pub mod servo;
 pub mod stepper;
-pub mod units;
+pub use rig_model::units;
 
 pub use config::{ConfigError, RigConfig};
 pub use loads::{LoadParts, Wrench};

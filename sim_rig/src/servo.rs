@@ -16,44 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::calibration::CalibrationTable;
 
-/// Dynamic parameters of a digital servo (SI inside, degrees in the file).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ServoConfig {
-    /// Smallest accepted pulse width (µs).
-    pub pulse_min_us: f64,
-    /// Largest accepted pulse width (µs).
-    pub pulse_max_us: f64,
-    /// Centre pulse width, commanded at power-up (µs).
-    pub pulse_center_us: f64,
-    /// Pulse (PWM frame) update rate (Hz).
-    pub update_rate_hz: f64,
-    /// Slew-rate limit |θ̇| (rad/s; `slew_rate_deg_s` in the file).
-    #[serde(rename = "slew_rate_deg_s", with = "crate::units::deg")]
-    pub slew_rate: f64,
-    /// Natural frequency of the second-order response, `ωₙ/2π` (Hz).
-    pub bandwidth_hz: f64,
-    /// Damping ratio ζ of the second-order response (–).
-    pub damping_ratio: f64,
-    /// Deadband: pulse changes up to this size are ignored (µs).
-    pub deadband_us: f64,
-}
-
-impl Default for ServoConfig {
-    fn default() -> Self {
-        // A high-torque digital servo: 0.14 s/60° at the rated voltage → ≈ 430 °/s.
-        ServoConfig {
-            pulse_min_us: 500.0,
-            pulse_max_us: 2500.0,
-            pulse_center_us: 1500.0,
-            update_rate_hz: 50.0,
-            slew_rate: 430f64.to_radians(),
-            bandwidth_hz: 8.0,
-            damping_ratio: 0.8,
-            deadband_us: 2.0,
-        }
-    }
-}
+pub use rig_model::config::ServoConfig;
 
 /// What happened to a servo during a step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]

@@ -25,62 +25,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Stepper, driver and drive-train parameters (SI inside).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct StepperConfig {
-    /// Microsteps per motor revolution (steps/rev).
-    pub steps_per_rev: u32,
-    /// Full steps per motor revolution (200 for a 1.8° hybrid stepper) (steps/rev).
-    pub full_steps_per_rev: u32,
-    /// Gear ratio: motor revolutions per wing revolution (–).
-    pub gear_ratio: f64,
-    /// Maximum step rate: the pull-out torque falls to zero here (steps/s).
-    pub max_step_rate_hz: f64,
-    /// No-load acceleration limit of the drive, `T_hold/J_drive` (steps/s²).
-    pub max_accel_steps_s2: f64,
-    /// Holding torque of the motor (N·m).
-    pub holding_torque_nm: f64,
-    /// Damping ratio of the rotor about its equilibrium (–).
-    pub damping_ratio: f64,
-}
-
-impl Default for StepperConfig {
-    fn default() -> Self {
-        StepperConfig {
-            steps_per_rev: 6400,
-            full_steps_per_rev: 200,
-            gear_ratio: 1.0,
-            max_step_rate_hz: 20_000.0,
-            max_accel_steps_s2: 2_000_000.0,
-            holding_torque_nm: 1.9,
-            damping_ratio: 0.3,
-        }
-    }
-}
-
-impl StepperConfig {
-    /// Motor angle of one microstep δ (rad).
-    pub fn step_angle(&self) -> f64 {
-        2.0 * std::f64::consts::PI / self.steps_per_rev as f64
-    }
-    /// Wing (stroke) angle of one microstep, δ/G (rad).
-    pub fn wing_step_angle(&self) -> f64 {
-        self.step_angle() / self.gear_ratio
-    }
-    /// Pole pairs `p = full_steps_per_rev/4` (–).
-    pub fn pole_pairs(&self) -> f64 {
-        self.full_steps_per_rev as f64 / 4.0
-    }
-    /// Microsteps lost in one slip (one electrical period) (steps).
-    pub fn steps_per_slip(&self) -> i64 {
-        (4 * self.steps_per_rev / self.full_steps_per_rev) as i64
-    }
-    /// Drive inertia at the motor `J_drive = T_hold/α_max` (kg·m²).
-    pub fn drive_inertia(&self) -> f64 {
-        self.holding_torque_nm / (self.max_accel_steps_s2 * self.step_angle())
-    }
-}
+pub use rig_model::config::StepperConfig;
 
 /// What happened to a stepper during a step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
