@@ -36,7 +36,6 @@ use crate::record::BagWriter;
 use crate::rig::{ClockMode, RigNodeConfig, RigReport};
 use crate::transport::ros2::NetworkConfig;
 use crate::transport::{Transport, TransportKind, WriterId};
-use crate::wire::{self, WrenchBatch};
 
 /// Everything derived from a sweep definition before anything moves.
 #[derive(Debug, Clone)]
@@ -510,8 +509,14 @@ impl SweepRun {
         complete.sort_unstable();
         complete.dedup();
         let bag_dir = summary.dir.clone();
-        let samples = wrench_samples(&bag_dir)?;
-        let results = analyse(plan, &complete, &samples)?;
+        let (files, by_file) = wrench_samples(&bag_dir)?;
+        let complete: Vec<usize> = complete
+            .into_iter()
+            .filter(|i| files.contains_key(i))
+            .collect();
+        let samples_of = |i: usize| by_file[files[&i]].as_slice();
+        let n_samples: usize = by_file.iter().map(Vec::len).sum();
+        let results = analyse(plan, &complete, samples_of)?;
         let partial = complete.len() < plan.conditions.len();
         let mut header = vec![
             format!("sweep `{}` from {}", plan.cfg.name, plan.source),
@@ -536,7 +541,7 @@ impl SweepRun {
                 ex.rig.underruns,
                 ex.disturbances.rig_foreign_chunks,
                 ex.disturbances.foreign_messages,
-                samples.len()
+                n_samples
             ),
         ];
         if partial {
@@ -593,7 +598,7 @@ impl SweepRun {
             total: plan.conditions.len(),
             robot_frequency_hz: plan.robot_frequency_hz,
             underruns: ex.rig.underruns,
-            samples: samples.len(),
+            samples: n_samples,
             disturbances: ex.disturbances,
             interrupted: ex.interrupted,
             error: ex.error,
@@ -607,11 +612,12 @@ fn unix_s() -> u64 {
         .map_or(0, |d| d.as_secs())
 }
 
-/// Analyse the complete conditions `complete` of `plan` from the recorded samples.
-pub fn analyse(
+/// Analyse the complete conditions `complete` of `plan` from the recorded samples
+/// (`samples_of(i)`: condition `i`'s file's samples, in time order).
+pub fn analyse<'s>(
     plan: &SweepPlan,
     complete: &[usize],
-    samples: &[(i64, [f64; 6])],
+    samples_of: impl Fn(usize) -> &'s [(i64, [f64; 6])],
 ) -> anyhow::Result<Vec<ConditionResult>> {
     let dt_ns = (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64;
     let qs = QsModel::new(QsConfig::fly_horizontal_stroke_plane())?;
@@ -621,7 +627,7 @@ pub fn analyse(
     for &i in complete {
         let c = &plan.conditions[i];
         let (from, to) = plan.schedule[i].window_ns;
-        let mean = analysis::window_mean(&c.name, samples, from, to, dt_ns)?;
+        let mean = analysis::window_mean(&c.name, samples_of(i), from, to, dt_ns)?;
         inputs.push(ConditionInput {
             name: c.name.clone(),
             maneuver: c.maneuver,
@@ -647,55 +653,43 @@ pub fn analyse(
     )?)
 }
 
-/// All wrench samples of the batched topic of one MCAP file: (rig time ns, sensor wrench),
-/// in time order.
-pub fn read_wrench_batches(mcap_path: &Path) -> anyhow::Result<Vec<(i64, [f64; 6])>> {
-    let bytes =
-        std::fs::read(mcap_path).with_context(|| format!("reading {}", mcap_path.display()))?;
-    let mut out = Vec::new();
-    for m in mcap::MessageStream::new(&bytes).with_context(|| format!("{}", mcap_path.display()))? {
-        let m = m.with_context(|| format!("{}", mcap_path.display()))?;
-        if m.channel.topic != crate::topics::WRENCH_BATCH {
-            continue;
-        }
-        let b: WrenchBatch = wire::decode(&m.data)?;
-        let t0 = b.header.stamp.as_nanos();
-        for (k, (f, q)) in b.force.iter().zip(&b.torque).enumerate() {
-            out.push((
-                t0 + k as i64 * i64::from(b.sample_period_ns),
-                [f.x, f.y, f.z, q.x, q.y, q.z],
-            ));
-        }
-    }
-    out.sort_by_key(|s| s.0);
-    out.dedup_by_key(|s| s.0);
-    Ok(out)
-}
-
-/// Make everything written so far durable.
+/// Make everything written so far durable (the condition's record included).
 fn checkpoint(bag: &mut BagWriter) -> anyhow::Result<()> {
-    let _ = bag;
-    Ok(())
+    Ok(bag.checkpoint()?)
 }
 
-/// Open a bag folder for appending; the indices of the complete conditions in it.
-fn open_for_resume(bag_dir: &Path) -> anyhow::Result<(BagWriter, Vec<usize>)> {
-    anyhow::bail!("resume of {} is not available yet", bag_dir.display())
-}
-
-/// Every wrench sample of every MCAP file of a bag folder, in time order.
-fn wrench_samples(bag_dir: &Path) -> anyhow::Result<Vec<(i64, [f64; 6])>> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(bag_dir)
-        .with_context(|| format!("reading {}", bag_dir.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
-        .collect();
-    files.sort();
-    let mut out = Vec::new();
-    for f in files {
-        out.extend(read_wrench_batches(&f)?);
+/// The complete conditions of a bag folder: `condition/NNN` records, with the file each is in.
+fn complete_conditions(bag_dir: &Path) -> anyhow::Result<BTreeMap<usize, usize>> {
+    let reader = crate::record::BagReader::open(bag_dir)?;
+    let mut out = BTreeMap::new();
+    for m in reader.metadata()? {
+        if let Some(idx) = m.name.strip_prefix("condition/")
+            && let Ok(i) = idx.parse::<usize>()
+        {
+            out.insert(i, m.file_index);
+        }
     }
-    out.sort_by_key(|s| s.0);
-    out.dedup_by_key(|s| s.0);
     Ok(out)
+}
+
+/// Repair a bag folder a kill left unfinished, open it for appending (a new file), and list
+/// its complete conditions.
+fn open_for_resume(bag_dir: &Path) -> anyhow::Result<(BagWriter, Vec<usize>)> {
+    let report = crate::record::repair_bag(bag_dir)
+        .with_context(|| format!("repairing {}", bag_dir.display()))?;
+    if report.changed() {
+        eprintln!("{report}");
+    }
+    let done = complete_conditions(bag_dir)?.into_keys().collect();
+    Ok((BagWriter::append(bag_dir)?, done))
+}
+
+/// Each complete condition's wrench samples, from the file its `condition/NNN` record is in
+/// (a condition cut off by a kill may have left samples in an earlier file).
+fn wrench_samples(
+    bag_dir: &Path,
+) -> anyhow::Result<(BTreeMap<usize, usize>, Vec<Vec<(i64, [f64; 6])>>)> {
+    let files = complete_conditions(bag_dir)?;
+    let by_file = crate::record::read_wrench_batches_by_file(bag_dir)?;
+    Ok((files, by_file))
 }
