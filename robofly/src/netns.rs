@@ -107,6 +107,11 @@ pub fn command(program: impl AsRef<std::ffi::OsStr>) -> Command {
     c.args(["--net", "--", "sh", "-c", SETUP, "robofly-netns"])
         .arg(program)
         .env(MARKER, "1");
+    // ros2-client reads ROS_DISTRO; setting it here, in the child's environment, spares the
+    // child a `set_var` while its threads run.
+    if std::env::var_os("ROS_DISTRO").is_none() {
+        c.env("ROS_DISTRO", "jazzy");
+    }
     c
 }
 

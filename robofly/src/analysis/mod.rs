@@ -73,7 +73,7 @@ pub struct SensorToStroke {
 
 impl SensorToStroke {
     /// From the simulated rig's geometry (the real rig's is configured the same way).
-    pub fn from_geometry(g: &sim_rig::loads::RigGeometry) -> Self {
+    pub fn from_geometry(g: &rig_model::RigGeometry) -> Self {
         SensorToStroke {
             sensor_axes: g.sensor_axes,
             sensor_origin_m: g.sensor_origin,

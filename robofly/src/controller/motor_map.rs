@@ -102,7 +102,7 @@ impl MotorMap for LinearMotorMap {
 
 /// The rig's own motor map (stepper indices, servo pulses through the calibration tables) as
 /// the controller's [`MotorMap`].
-pub struct RigMotorMap(pub sim_rig::motor_map::MotorMap);
+pub struct RigMotorMap(pub rig_model::motor_map::MotorMap);
 
 impl MotorMap for RigMotorMap {
     fn actuators(&self, q: &[f64; JOINTS]) -> Result<(Vec<i32>, Vec<f64>), MotorMapError> {

@@ -400,7 +400,7 @@ impl SweepRun {
             }
         };
         let bag = self.bag.as_mut().expect("the bag is open until finish");
-        let map = RigMotorMap(sim_rig::motor_map::MotorMap::new(&plan.rig));
+        let map = RigMotorMap(rig_model::motor_map::MotorMap::new(&plan.rig));
         let pending: Vec<usize> = (0..plan.conditions.len())
             .filter(|i| !self.done_before.contains(i))
             .collect();
@@ -643,7 +643,7 @@ pub fn analyse<'s>(
     if inputs.is_empty() || inputs[0].maneuver.is_some() {
         return Ok(Vec::new());
     }
-    let frame = SensorToStroke::from_geometry(&sim_rig::loads::RigGeometry::new(&plan.rig));
+    let frame = SensorToStroke::from_geometry(&rig_model::RigGeometry::new(&plan.rig));
     Ok(analysis::analyse(
         &inputs,
         &frame,
