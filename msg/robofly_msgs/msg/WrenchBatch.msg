@@ -5,3 +5,5 @@ uint32 sample_period_ns           # sample period (ns)
 uint64 first_index                # index of the first sample since the rig started
 geometry_msgs/Vector3[] force     # force (N), one per sample
 geometry_msgs/Vector3[] torque    # torque (N m), one per sample
+uint8[] flags                     # per sample: 1 sensor saturated/over range, 2 actuator at a
+                                  # limit, 4 sample held (no new transducer sample); empty = 0

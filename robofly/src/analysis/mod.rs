@@ -94,17 +94,90 @@ impl SensorToStroke {
     }
 }
 
-/// Mean of the samples with `from_ns ≤ t < to_ns`; every sample on the `dt_ns` grid must be
-/// present (a missing one is an error, never silently skipped).
-pub fn window_mean(
+/// One recorded F/T sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Rig time (ns).
+    pub t_ns: i64,
+    /// Sensor-frame wrench `[Fx, Fy, Fz, Mx, My, Mz]` (N, N·m).
+    pub wrench: [f64; 6],
+    /// [`crate::wire::sample_flags`] bits.
+    pub flags: u8,
+}
+
+/// Every F/T sample of `/robofly/wrench_batch` of a bag folder, one vector per file, each in
+/// time order (a sample recorded twice — a condition cut off by a kill and rerun into the
+/// next file — stays in its own file).
+pub fn read_samples_by_file(
+    bag_dir: &std::path::Path,
+) -> Result<Vec<Vec<Sample>>, crate::record::RecordError> {
+    let reader = crate::record::BagReader::open(bag_dir)?;
+    let mut out: Vec<Vec<Sample>> = vec![Vec::new(); reader.files().len()];
+    for m in reader.messages() {
+        let m = m?;
+        if m.topic() != crate::topics::WRENCH_BATCH {
+            continue;
+        }
+        let b: crate::wire::WrenchBatch = m.decode()?;
+        let t0 = b.header.stamp.as_nanos();
+        let file = &mut out[m.file_index];
+        for (k, (f, q)) in b.force.iter().zip(&b.torque).enumerate() {
+            file.push(Sample {
+                t_ns: t0 + k as i64 * i64::from(b.sample_period_ns),
+                wrench: [f.x, f.y, f.z, q.x, q.y, q.z],
+                flags: b.flags.get(k).copied().unwrap_or(0),
+            });
+        }
+    }
+    for f in &mut out {
+        f.sort_by_key(|s| s.t_ns);
+        f.dedup_by_key(|s| s.t_ns);
+    }
+    Ok(out)
+}
+
+/// The samples of an averaging window and what is wrong with them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Window {
+    /// Mean sensor-frame wrench (N, N·m).
+    pub mean: [f64; 6],
+    /// Samples averaged.
+    pub samples: usize,
+    /// Samples with the sensor saturated or over range.
+    pub sensor_saturated: usize,
+    /// Samples with an actuator at a limit.
+    pub actuator_limited: usize,
+    /// Held (repeated) samples.
+    pub held: usize,
+}
+
+impl Window {
+    /// Why the window cannot be trusted, if it cannot: a saturated or over-range sensor
+    /// sample, or a held (dropped) one.
+    pub fn defect(&self) -> Option<String> {
+        match (self.sensor_saturated, self.held) {
+            (0, 0) => None,
+            (s, 0) => Some(format!("{s} saturated or over-range sensor sample(s)")),
+            (0, h) => Some(format!("{h} held (dropped) sample(s)")),
+            (s, h) => Some(format!(
+                "{s} saturated or over-range and {h} held sensor sample(s)"
+            )),
+        }
+    }
+}
+
+/// The samples with `from_ns ≤ t < to_ns`: their mean and quality. Every sample on the
+/// `dt_ns` grid must be present (a missing one is an error, never silently skipped).
+pub fn window(
     condition: &str,
-    samples: &[(i64, [f64; 6])],
+    samples: &[Sample],
     from_ns: i64,
     to_ns: i64,
     dt_ns: i64,
-) -> Result<[f64; 6], AnalysisError> {
-    let lo = samples.partition_point(|s| s.0 < from_ns);
-    let hi = samples.partition_point(|s| s.0 < to_ns);
+) -> Result<Window, AnalysisError> {
+    use crate::wire::sample_flags as f;
+    let lo = samples.partition_point(|s| s.t_ns < from_ns);
+    let hi = samples.partition_point(|s| s.t_ns < to_ns);
     let expected = ((to_ns - from_ns) as f64 / dt_ns as f64).round().max(0.0) as usize;
     let found = hi - lo;
     if found < expected || expected == 0 {
@@ -117,12 +190,42 @@ pub fn window_mean(
         });
     }
     let mut acc = [0.0; 6];
-    for (_, w) in &samples[lo..hi] {
+    let mut w = Window {
+        mean: [0.0; 6],
+        samples: found,
+        sensor_saturated: 0,
+        actuator_limited: 0,
+        held: 0,
+    };
+    for s in &samples[lo..hi] {
         for k in 0..6 {
-            acc[k] += w[k];
+            acc[k] += s.wrench[k];
         }
+        w.sensor_saturated += usize::from(s.flags & f::SENSOR_SATURATED != 0);
+        w.actuator_limited += usize::from(s.flags & f::ACTUATOR_LIMITED != 0);
+        w.held += usize::from(s.flags & f::HELD != 0);
     }
-    Ok(acc.map(|v| v / found as f64))
+    w.mean = acc.map(|v| v / found as f64);
+    Ok(w)
+}
+
+/// Mean of the samples with `from_ns ≤ t < to_ns` (see [`window`]).
+pub fn window_mean(
+    condition: &str,
+    samples: &[(i64, [f64; 6])],
+    from_ns: i64,
+    to_ns: i64,
+    dt_ns: i64,
+) -> Result<[f64; 6], AnalysisError> {
+    let s: Vec<Sample> = samples
+        .iter()
+        .map(|&(t_ns, wrench)| Sample {
+            t_ns,
+            wrench,
+            flags: 0,
+        })
+        .collect();
+    Ok(window(condition, &s, from_ns, to_ns, dt_ns)?.mean)
 }
 
 /// One analysed condition of a sweep.
@@ -146,6 +249,11 @@ pub struct ConditionResult {
     pub measured_star: [f64; 6],
     /// Quasi-steady ΔF*, ΔM* of the same wingbeat at fly scale (seed units).
     pub predicted_star: [f64; 6],
+    /// The averaging window's samples and their defects.
+    pub window: Window,
+    /// Why the measurement is excluded (its window, or the baseline's, has defective samples);
+    /// `measured_star` is then NaN.
+    pub excluded: Option<String>,
 }
 
 /// Per-condition inputs to [`analyse`].
@@ -161,8 +269,8 @@ pub struct ConditionInput {
     pub target: f64,
     /// Applied deviation scale.
     pub applied_scale: f64,
-    /// Mean measured sensor wrench over the kept wingbeats (sensor frame, N, N·m).
-    pub sensor_mean: [f64; 6],
+    /// The kept wingbeats' samples (sensor frame, N, N·m) and their quality.
+    pub window: Window,
     /// Quasi-steady wingbeat-average load of the wingbeat at fly scale (stroke-plane frame).
     pub predicted_fly: Loads,
 }
@@ -180,12 +288,18 @@ pub fn analyse(
         .iter()
         .find(|c| c.maneuver.is_none())
         .ok_or(AnalysisError::NoBaseline)?;
-    let base_robot = frame.apply(&base.sensor_mean);
+    let base_robot = frame.apply(&base.window.mean);
     let base_pred = base.predicted_fly;
+    let base_defect = base.window.defect();
     Ok(inputs
         .iter()
         .map(|c| {
-            let robot = frame.apply(&c.sensor_mean);
+            let robot = frame.apply(&c.window.mean);
+            let excluded = match (c.window.defect(), &base_defect) {
+                (Some(d), _) => Some(d),
+                (None, Some(d)) => Some(format!("baseline: {d}")),
+                (None, None) => None,
+            };
             let d = robot - base_robot;
             let fly = Loads {
                 force_n: d.force_n / force_ratio,
@@ -199,8 +313,14 @@ pub fn analyse(
                 target: c.target,
                 applied_scale: c.applied_scale,
                 robot_mean: robot.to_array(),
-                measured_star: scales.star6(&fly),
+                measured_star: if excluded.is_some() {
+                    [f64::NAN; 6]
+                } else {
+                    scales.star6(&fly)
+                },
                 predicted_star: scales.star6(&(c.predicted_fly - base_pred)),
+                window: c.window,
+                excluded,
             }
         })
         .collect())
@@ -245,6 +365,18 @@ pub fn render_markdown(results: &[ConditionResult], header: &[String]) -> String
                     }
                 })
                 .collect();
+            if let Some(why) = &r.excluded {
+                let _ = writeln!(
+                    s,
+                    "| {:.2} | {:.3} | {:.3e} | excluded | {:.3e} | – | {:.2} | excluded: {why} |",
+                    r.fraction,
+                    r.applied_scale,
+                    r.target,
+                    r.predicted_star[ax],
+                    r.predicted_star[ax] / r.target,
+                );
+                continue;
+            }
             let _ = writeln!(
                 s,
                 "| {:.2} | {:.3} | {:.3e} | {:.3e} | {:.3e} | {:.2} | {:.2} | {} |",
@@ -271,7 +403,7 @@ pub fn render_csv(results: &[ConditionResult]) -> String {
             let _ = write!(s, ",{p}_{a}");
         }
     }
-    s.push('\n');
+    s.push_str(",samples,sensor_saturated,actuator_limited,held,excluded\n");
     for r in results {
         let _ = write!(
             s,
@@ -290,7 +422,16 @@ pub fn render_csv(results: &[ConditionResult]) -> String {
         {
             let _ = write!(s, ",{v:e}");
         }
-        s.push('\n');
+        let w = &r.window;
+        let _ = writeln!(
+            s,
+            ",{},{},{},{},{}",
+            w.samples,
+            w.sensor_saturated,
+            w.actuator_limited,
+            w.held,
+            r.excluded.as_deref().unwrap_or("").replace(',', ";")
+        );
     }
     s
 }

@@ -27,6 +27,9 @@ pub struct RigSample {
     pub lost_steps: [i64; 2],
     /// Whether any actuator or the sensor saturated in this step.
     pub saturated: bool,
+    /// Quality of this sample: [`crate::wire::sample_flags`] bits (sensor saturated or over
+    /// range, actuator limited, sample held).
+    pub flags: u8,
     /// The joint setpoint the rig executed in this step (rad), filled in by the node.
     pub commanded: [f64; JOINTS],
 }
@@ -94,6 +97,7 @@ impl RigBackend for TrackingBackend {
             torque,
             lost_steps: [0, 0],
             saturated: false,
+            flags: 0,
             commanded: sp.position,
         };
         self.last

@@ -343,6 +343,7 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
                 first_index: 0,
                 force: Vec::with_capacity(cfg.batch),
                 torque: Vec::with_capacity(cfg.batch),
+                flags: Vec::new(),
             },
             outbox: Vec::new(),
             now_ns: t0,
@@ -796,8 +797,15 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
             self.batch.header.stamp = stamp;
             self.batch.first_index = (self.now_ns / self.dt_ns).max(0) as u64;
         }
+        if s.flags != 0 && self.batch.flags.is_empty() {
+            // Flags are sent once a sample of the batch has one.
+            self.batch.flags = vec![0; self.batch.force.len()];
+        }
         self.batch.force.push(wrench.force);
         self.batch.torque.push(wrench.torque);
+        if !self.batch.flags.is_empty() {
+            self.batch.flags.push(s.flags);
+        }
         if self.batch.force.len() >= self.cfg.batch {
             self.flush_batch_quiet();
         }
@@ -830,6 +838,7 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
                 first_index: self.batch.first_index,
                 force: std::mem::take(&mut self.batch.force),
                 torque: std::mem::take(&mut self.batch.torque),
+                flags: std::mem::take(&mut self.batch.flags),
             };
             self.outbox.push(Outgoing::Batch(b));
             // A batch marks progress: the diagnostics after it tell the state at that time.

@@ -4,6 +4,7 @@
 //! flags.
 
 use super::{JointSetpoint, RigBackend, RigSample};
+use crate::wire::sample_flags as flags;
 use kinematics::wingbeat::{Angle, PerAngle, PerWing, Wing};
 use sim_rig::config::RigConfig;
 use sim_rig::motor_map::Commands;
@@ -77,11 +78,13 @@ impl RigBackend for SimRigBackend {
                 self.step_errors += 1;
                 return RigSample {
                     saturated: true,
+                    flags: flags::HELD,
                     ..self.last
                 };
             }
         };
         let mut s = self.last;
+        s.flags = 0;
         for (wi, w) in [Wing::Left, Wing::Right].into_iter().enumerate() {
             let st = m.actual.get(w);
             for (ai, a) in Angle::ALL.into_iter().enumerate() {
@@ -90,18 +93,28 @@ impl RigBackend for SimRigBackend {
             }
             let f = m.flags.get(w);
             s.lost_steps[wi] = *m.lost_steps.get(w);
-            s.saturated = f.stroke.over_rate
+            if f.stroke.over_rate
                 || f.deviation.pulse_limited
                 || f.deviation.slew_limited
                 || f.rotation.pulse_limited
                 || f.rotation.slew_limited
-                || f.command_beyond_limit;
+                || f.command_beyond_limit
+            {
+                s.flags |= flags::ACTUATOR_LIMITED;
+            }
         }
-        if let Some(ss) = &m.sensor {
-            s.force = [ss.wrench[0], ss.wrench[1], ss.wrench[2]];
-            s.torque = [ss.wrench[3], ss.wrench[4], ss.wrench[5]];
-            s.saturated |= ss.saturated.iter().any(|b| *b) || ss.over_range.iter().any(|b| *b);
+        match &m.sensor {
+            Some(ss) => {
+                s.force = [ss.wrench[0], ss.wrench[1], ss.wrench[2]];
+                s.torque = [ss.wrench[3], ss.wrench[4], ss.wrench[5]];
+                if ss.saturated.iter().any(|b| *b) || ss.over_range.iter().any(|b| *b) {
+                    s.flags |= flags::SENSOR_SATURATED;
+                }
+            }
+            // No transducer sample in this step: the previous one is repeated.
+            None => s.flags |= flags::HELD,
         }
+        s.saturated = s.flags & (flags::SENSOR_SATURATED | flags::ACTUATOR_LIMITED) != 0;
         self.last = s;
         s
     }

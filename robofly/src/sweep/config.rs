@@ -116,6 +116,11 @@ pub struct SweepConfig {
     pub control_rate_hz: f64,
     /// `"ros2"` (default) or `"iceoryx2"`.
     pub transport: String,
+    /// What to do with a condition whose averaging window (or the baseline's) holds a
+    /// saturated or over-range sensor sample or a held (dropped) one: `"exclude"` (default:
+    /// the result is marked, its measured value is NaN and left out of plots) or `"fail"`
+    /// (the sweep fails). Never averaged silently.
+    pub flagged_windows: String,
 }
 
 impl Default for SweepConfig {
@@ -136,6 +141,7 @@ impl Default for SweepConfig {
             seed: 1,
             control_rate_hz: 1000.0,
             transport: "ros2".into(),
+            flagged_windows: "exclude".into(),
         }
     }
 }
@@ -182,6 +188,12 @@ impl SweepConfig {
         }
         self.variant_value()?;
         self.transport_kind()?;
+        if !matches!(self.flagged_windows.as_str(), "exclude" | "fail") {
+            return Err(format!(
+                "flagged_windows = {:?}: expected \"exclude\" or \"fail\"",
+                self.flagged_windows
+            ));
+        }
         for (i, m) in self.maneuvers.iter().enumerate() {
             Maneuver::from_name(m).map_err(|e| format!("maneuvers[{i}]: {e}"))?;
         }

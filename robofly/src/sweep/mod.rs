@@ -617,7 +617,7 @@ fn unix_s() -> u64 {
 pub fn analyse<'s>(
     plan: &SweepPlan,
     complete: &[usize],
-    samples_of: impl Fn(usize) -> &'s [(i64, [f64; 6])],
+    samples_of: impl Fn(usize) -> &'s [analysis::Sample],
 ) -> anyhow::Result<Vec<ConditionResult>> {
     let dt_ns = (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64;
     let qs = QsModel::new(QsConfig::fly_horizontal_stroke_plane())?;
@@ -627,14 +627,22 @@ pub fn analyse<'s>(
     for &i in complete {
         let c = &plan.conditions[i];
         let (from, to) = plan.schedule[i].window_ns;
-        let mean = analysis::window_mean(&c.name, samples_of(i), from, to, dt_ns)?;
+        let window = analysis::window(&c.name, samples_of(i), from, to, dt_ns)?;
+        if let Some(d) = window.defect()
+            && plan.cfg.flagged_windows == "fail"
+        {
+            anyhow::bail!(
+                "condition `{}`: the averaging window holds {d} (flagged_windows = \"fail\")",
+                c.name
+            );
+        }
         inputs.push(ConditionInput {
             name: c.name.clone(),
             maneuver: c.maneuver,
             fraction: c.fraction,
             target: c.target,
             applied_scale: c.applied_scale,
-            sensor_mean: mean,
+            window,
             predicted_fly: qs
                 .wingbeat_average(&c.wingbeat, n_qs, &BodyMotion::STATIONARY)
                 .total(),
@@ -688,8 +696,8 @@ fn open_for_resume(bag_dir: &Path) -> anyhow::Result<(BagWriter, Vec<usize>)> {
 /// (a condition cut off by a kill may have left samples in an earlier file).
 fn wrench_samples(
     bag_dir: &Path,
-) -> anyhow::Result<(BTreeMap<usize, usize>, Vec<Vec<(i64, [f64; 6])>>)> {
+) -> anyhow::Result<(BTreeMap<usize, usize>, Vec<Vec<analysis::Sample>>)> {
     let files = complete_conditions(bag_dir)?;
-    let by_file = crate::record::read_wrench_batches_by_file(bag_dir)?;
+    let by_file = analysis::read_samples_by_file(bag_dir)?;
     Ok((files, by_file))
 }

@@ -273,8 +273,21 @@ pub struct WrenchBatch {
     pub force: Vec<Vector3>,
     /// Torques (N·m), one per sample.
     pub torque: Vec<Vector3>,
+    /// Quality flags, one per sample ([`sample_flags`] bits); empty = all good.
+    pub flags: Vec<u8>,
 }
 ros_message!(WrenchBatch, "robofly_msgs", "WrenchBatch");
+
+/// Bits of [`WrenchBatch::flags`].
+pub mod sample_flags {
+    /// A transducer channel saturated (ADC) or was over its rated range.
+    pub const SENSOR_SATURATED: u8 = 1;
+    /// An actuator was at a limit (servo pulse or slew limit, stepper over its rate, command
+    /// beyond a mechanical limit): the wing did not follow the setpoint exactly.
+    pub const ACTUATOR_LIMITED: u8 = 2;
+    /// No new transducer sample: the previous one is repeated (a dropped sample).
+    pub const HELD: u8 = 4;
+}
 
 /// `robofly_msgs/msg/ActuatorPoint`: one actuator-level setpoint.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
