@@ -355,7 +355,10 @@ fn wrench_batches_are_read_per_file_and_merged() {
 
 /// A small bag (several chunks, metadata records and attachments between them) as bytes,
 /// with the messages, metadata names and attachment names in write order.
-fn small_bag() -> (Vec<u8>, Vec<(u64, Vec<u8>)>, Vec<String>, Vec<String>) {
+/// Messages (log time, payload), metadata record names, attachment names.
+type Contents = (Vec<(u64, Vec<u8>)>, Vec<String>, Vec<String>);
+
+fn small_bag() -> (Vec<u8>, Contents) {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("bag");
     let mut w = BagWriter::create_with(
@@ -400,14 +403,12 @@ fn small_bag() -> (Vec<u8>, Vec<(u64, Vec<u8>)>, Vec<String>, Vec<String>) {
     w.finish().unwrap();
     (
         std::fs::read(dir.join("bag_0.mcap")).unwrap(),
-        msgs,
-        meta,
-        att,
+        (msgs, meta, att),
     )
 }
 
 /// Read a recovered MCAP with the mcap crate itself (the independent check that it is valid).
-fn read_back(bytes: &[u8]) -> (Vec<(u64, Vec<u8>)>, Vec<String>, Vec<String>) {
+fn read_back(bytes: &[u8]) -> Contents {
     let summary = mcap::Summary::read(bytes).unwrap().expect("summary");
     let msgs = mcap::MessageStream::new(bytes)
         .unwrap()
@@ -431,7 +432,7 @@ fn read_back(bytes: &[u8]) -> (Vec<(u64, Vec<u8>)>, Vec<String>, Vec<String>) {
 
 #[test]
 fn recovery_at_every_cut_keeps_a_prefix_of_whole_records() {
-    let (bytes, msgs, meta, att) = small_bag();
+    let (bytes, (msgs, meta, att)) = small_bag();
     assert!(
         bytes.len() > 2000,
         "{} bytes: make the bag larger",

@@ -168,12 +168,10 @@ fn scan_file(path: &Path, bytes: u64) -> Result<FileReport, RecordError> {
                     metadata: c.metadata,
                 });
             }
-            Record::Message { header, .. } => {
-                if channels.contains_key(&header.channel_id) {
-                    *counts.entry(header.channel_id).or_default() += 1;
-                    let t = header.log_time;
-                    bounds = Some(bounds.map_or((t, t), |(a, b)| (a.min(t), b.max(t))));
-                }
+            Record::Message { header, .. } if channels.contains_key(&header.channel_id) => {
+                *counts.entry(header.channel_id).or_default() += 1;
+                let t = header.log_time;
+                bounds = Some(bounds.map_or((t, t), |(a, b)| (a.min(t), b.max(t))));
             }
             Record::Metadata(m) => metadata_names.push(m.name),
             Record::Attachment { header, data, .. } => attachments.push(AttachmentInfo {

@@ -43,8 +43,8 @@ pub mod writer;
 
 pub use inspect::{BagStatus, FileReport, inspect_bag};
 pub use reader::{
-    BagAttachment, BagChannel, BagMessage, BagMetadata, BagReader, read_wrench_batches,
-    read_wrench_batches_by_file,
+    BagAttachment, BagChannel, BagMessage, BagMetadata, BagReader, WrenchSamples,
+    read_wrench_batches, read_wrench_batches_by_file,
 };
 pub use repair::{RepairReport, recover, repair_bag, repair_file};
 pub use scan::Tail;

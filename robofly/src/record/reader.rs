@@ -350,6 +350,9 @@ impl Iterator for Messages {
     }
 }
 
+/// Wrench samples: (rig time ns, sensor wrench `[fx, fy, fz, tx, ty, tz]` in N and N·m).
+pub type WrenchSamples = Vec<(i64, [f64; 6])>;
+
 /// Wrench samples (rig time ns, sensor wrench `[fx, fy, fz, tx, ty, tz]` in N and N·m) of the
 /// batched topic ([`crate::topics::WRENCH_BATCH`]), one vector per file of the bag, each
 /// sorted by time with duplicate times removed. A resumed sweep restarts the rig clock, so
@@ -357,9 +360,9 @@ impl Iterator for Messages {
 /// its `condition/NNN` record is in ([`BagMetadata::file_index`]).
 pub fn read_wrench_batches_by_file(
     path: impl AsRef<Path>,
-) -> Result<Vec<Vec<(i64, [f64; 6])>>, RecordError> {
+) -> Result<Vec<WrenchSamples>, RecordError> {
     let reader = BagReader::open(path)?;
-    let mut out: Vec<Vec<(i64, [f64; 6])>> = vec![Vec::new(); reader.files().len()];
+    let mut out: Vec<WrenchSamples> = vec![Vec::new(); reader.files().len()];
     for m in reader.messages() {
         let m = m?;
         if m.topic() != crate::topics::WRENCH_BATCH {
@@ -385,8 +388,8 @@ pub fn read_wrench_batches_by_file(
 /// All wrench samples of the batched topic of a bag folder (or `.mcap` file), over all
 /// files, sorted by time with duplicate times removed: what `sweep::read_wrench_batches`
 /// returns for a single-file bag.
-pub fn read_wrench_batches(path: impl AsRef<Path>) -> Result<Vec<(i64, [f64; 6])>, RecordError> {
-    let mut all: Vec<(i64, [f64; 6])> = read_wrench_batches_by_file(path)?
+pub fn read_wrench_batches(path: impl AsRef<Path>) -> Result<WrenchSamples, RecordError> {
+    let mut all: WrenchSamples = read_wrench_batches_by_file(path)?
         .into_iter()
         .flatten()
         .collect();

@@ -331,10 +331,8 @@ pub fn read_summary(path: &Path) -> Result<Option<FileSummary>, RecordError> {
     f.seek(SeekFrom::Start(summary_start)).map_err(io)?;
     let mut section = vec![0u8; (footer_at - summary_start) as usize];
     f.read_exact(&mut section).map_err(io)?;
-    if crc != 0 {
-        if crc32(crc32(0, &section), &end[..25]) != crc {
-            return Ok(None);
-        }
+    if crc != 0 && crc32(crc32(0, &section), &end[..25]) != crc {
+        return Ok(None);
     }
     let mut s = FileSummary::default();
     let mut at = 0usize;
