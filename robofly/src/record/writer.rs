@@ -454,16 +454,23 @@ impl BagWriter {
     }
 
     fn finish_inner(&mut self) -> Result<BagSummary, RecordError> {
+        let mut result = Ok(());
         if let Some(mut w) = self.writer.take() {
-            w.finish().map_err(|e| self.mcap_err(e))?;
-            let file = w
-                .into_inner()
-                .into_inner()
-                .map_err(|e| self.io_err(e.into_error()))?;
-            file.sync_all().map_err(|e| self.io_err(e))?;
+            result = w.finish().map(|_| ()).map_err(|e| self.mcap_err(e));
+            if result.is_ok() {
+                result = w
+                    .into_inner()
+                    .into_inner()
+                    .map_err(|e| self.io_err(e.into_error()))
+                    .and_then(|f| f.sync_all().map_err(|e| self.io_err(e)));
+            }
         }
-        self.write_yaml(true)?;
+        // metadata.yaml even when the .mcap could not be finished (repair can still recover
+        // its complete chunks, and the folder stays a rosbag2 folder).
+        let yaml = self.write_yaml(true);
         self.finished = true;
+        result?;
+        yaml?;
         let all = self.all_stats();
         let (start_ns, end_ns) = info::merge_bounds(&all).unwrap_or((0, 0));
         Ok(BagSummary {
