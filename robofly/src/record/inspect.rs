@@ -87,6 +87,8 @@ pub fn inspect_file(path: &Path) -> Result<FileReport, RecordError> {
         && let Some(st) = &s.statistics
         && s.metadata_indexes.len() == st.metadata_count as usize
         && s.attachment_indexes.len() == st.attachment_count as usize
+        && s.channels.len() >= st.channel_count as usize
+        && s.schemas.len() >= usize::from(st.schema_count)
     {
         let schemas: HashMap<u16, (&str, &str)> = s
             .schemas
