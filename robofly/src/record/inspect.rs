@@ -87,6 +87,8 @@ pub fn inspect_file(path: &Path) -> Result<FileReport, RecordError> {
         && let Some(st) = &s.statistics
         && s.metadata_indexes.len() == st.metadata_count as usize
         && s.attachment_indexes.len() == st.attachment_count as usize
+        && s.channels.len() >= st.channel_count as usize
+        && s.schemas.len() >= usize::from(st.schema_count)
     {
         let schemas: HashMap<u16, (&str, &str)> = s
             .schemas
@@ -168,12 +170,10 @@ fn scan_file(path: &Path, bytes: u64) -> Result<FileReport, RecordError> {
                     metadata: c.metadata,
                 });
             }
-            Record::Message { header, .. } => {
-                if channels.contains_key(&header.channel_id) {
-                    *counts.entry(header.channel_id).or_default() += 1;
-                    let t = header.log_time;
-                    bounds = Some(bounds.map_or((t, t), |(a, b)| (a.min(t), b.max(t))));
-                }
+            Record::Message { header, .. } if channels.contains_key(&header.channel_id) => {
+                *counts.entry(header.channel_id).or_default() += 1;
+                let t = header.log_time;
+                bounds = Some(bounds.map_or((t, t), |(a, b)| (a.min(t), b.max(t))));
             }
             Record::Metadata(m) => metadata_names.push(m.name),
             Record::Attachment { header, data, .. } => attachments.push(AttachmentInfo {
