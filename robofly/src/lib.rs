@@ -6,6 +6,16 @@
 //! (wire types, topics, joint types, transports).
 #![warn(missing_docs)]
 
+/// A progress line on stderr that never fails the run: a closed or full stderr (a pipe into
+/// `head`, a vanished terminal) loses the line, nothing else.
+macro_rules! progress {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+pub(crate) use progress;
+
 pub mod analysis;
 pub mod cli;
 pub mod commands;

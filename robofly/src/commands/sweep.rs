@@ -5,6 +5,7 @@
 //! finished, the report of the complete conditions is written, and the command exits with
 //! 130 (SIGINT) or 143 (SIGTERM); `--resume DIR` then runs only what is missing.
 
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -78,7 +79,7 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
         }
     };
     let pending = run.pending().len();
-    eprintln!(
+    progress!(
         "sweep `{}`: {} conditions, {} to run → {}",
         run.plan().cfg.name,
         run.plan().conditions.len(),
@@ -87,8 +88,14 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
     );
     let ex = run.execute(net, &stop);
     let o = run.finish(ex)?;
-    println!("{}", std::fs::read_to_string(o.out_dir.join("report.md"))?);
-    println!(
+    let mut stdout = std::io::stdout().lock();
+    writeln!(
+        stdout,
+        "{}",
+        std::fs::read_to_string(o.out_dir.join("report.md"))?
+    )?;
+    writeln!(
+        stdout,
         "sweep {}: {} of {} conditions, robot {:.4} Hz, {} wrench samples, {} rig faults → {}",
         if o.is_clean() { "done" } else { "ended" },
         o.results.len(),
@@ -97,7 +104,8 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
         o.samples,
         o.underruns,
         o.out_dir.display()
-    );
+    )?;
+    drop(stdout);
     if o.interrupted {
         return Err(SweepFailure::Interrupted {
             signal: signal.load(Ordering::Relaxed) as i32,

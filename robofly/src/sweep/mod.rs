@@ -440,7 +440,7 @@ impl SweepRun {
                 checkpoint(bag)?;
                 ex.completed.push(i);
                 tracing::info!(condition = %s.name, setpoints = rep.setpoints, "condition done");
-                eprintln!(
+                progress!(
                     "[{}/{}] {} — {} setpoints, {} samples",
                     i + 1,
                     plan.conditions.len(),
@@ -686,7 +686,7 @@ fn open_for_resume(bag_dir: &Path) -> anyhow::Result<(BagWriter, Vec<usize>)> {
     let report = crate::record::repair_bag(bag_dir)
         .with_context(|| format!("repairing {}", bag_dir.display()))?;
     if report.changed() {
-        eprintln!("{report}");
+        progress!("{report}");
     }
     let done = complete_conditions(bag_dir)?.into_keys().collect();
     Ok((BagWriter::append(bag_dir)?, done))

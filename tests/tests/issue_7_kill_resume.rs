@@ -1,0 +1,229 @@
+//! Issue 7: a kill never loses a run.
+//!
+//! * `kill -9` in the middle of a sweep over ROS 2, then `robofly sweep --resume DIR`: the
+//!   results equal an uninterrupted run's byte for byte, and so do the recorded samples of every
+//!   condition.
+//! * SIGTERM in the middle of a sweep: the wings are parked, the bag is finished (rosbags opens
+//!   it without repair), a partial report is written, and the exit code is 143.
+//!
+//! The sweep runs in a child process (this test binary re-executed in a private network
+//! namespace with only `lo`), which is what gets killed.
+
+mod ros2_support;
+
+use robofly::cli::SweepArgs;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// In the child: `<sweep file>\t<out dir or empty>\t<resume dir or empty>`.
+const CHILD_ENV: &str = "ROBOFLY_SWEEP_CHILD";
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// A short sweep: the baseline and three maneuvers, 3 wingbeats each.
+fn sweep_file(dir: &Path) -> PathBuf {
+    let rig = repo().join("config/rig/robofly.toml");
+    let text = format!(
+        "name = \"kill\"\nmaneuvers = [\"fz_up\", \"mz\", \"fx_back\"]\nfractions = [0.5]\n\
+         wingbeats = 3\ndiscard = 1\nblend_s = 1.0\nblend_out_s = 1.0\nrig = {:?}\n",
+        rig.display().to_string()
+    );
+    let p = dir.join("sweep.toml");
+    std::fs::write(&p, text).expect("write sweep");
+    p
+}
+
+/// Runs the sweep of `CHILD_ENV` in this process (inside the namespace) and exits with the
+/// command's exit code, as `main` would.
+fn child_main() -> bool {
+    let Ok(spec) = std::env::var(CHILD_ENV) else {
+        return false;
+    };
+    let parts: Vec<&str> = spec.split('\t').collect();
+    let opt = |s: &str| (!s.is_empty()).then(|| PathBuf::from(s));
+    let args = SweepArgs {
+        sweep: PathBuf::from(parts[0]),
+        out: opt(parts[1]),
+        host_network: false,
+        resume: opt(parts[2]),
+    };
+    let code = match robofly::commands::sweep::run(&args) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            e.downcast_ref::<robofly::commands::sweep::SweepFailure>()
+                .map_or(1, |f| i32::from(f.exit_code()))
+        }
+    };
+    std::process::exit(code);
+}
+
+/// Start the sweep in a child process in a private network namespace.
+fn spawn(test: &str, sweep: &Path, out: Option<&Path>, resume: Option<&Path>) -> Child {
+    let exe = std::env::current_exe().expect("current exe");
+    let show = |p: Option<&Path>| p.map(|p| p.display().to_string()).unwrap_or_default();
+    robofly::netns::command(exe)
+        .args(["--exact", test, "--nocapture", "--test-threads=1"])
+        .env(
+            CHILD_ENV,
+            format!("{}\t{}\t{}", sweep.display(), show(out), show(resume)),
+        )
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn child sweep")
+}
+
+/// Wait until the child's stderr shows that `n` conditions are complete; returns the lines
+/// so far. The pipe keeps being drained afterwards (a closed pipe would make the child's next
+/// message fail).
+fn wait_for_conditions(child: &mut Child, n: usize) -> Vec<String> {
+    let stderr = child.stderr.take().expect("stderr");
+    let (tx, rx) = std::sync::mpsc::channel::<String>();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stderr).lines() {
+            let Ok(line) = line else { break };
+            let _ = tx.send(line);
+        }
+    });
+    let mut lines = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(300);
+    while let Ok(line) = rx.recv_timeout(deadline.saturating_duration_since(Instant::now())) {
+        let done = line.starts_with(&format!("[{n}/"));
+        lines.push(line);
+        if done {
+            break;
+        }
+    }
+    lines
+}
+
+fn run_to_end(test: &str, sweep: &Path, out: Option<&Path>, resume: Option<&Path>) -> i32 {
+    let child = spawn(test, sweep, out, resume);
+    let o = child.wait_with_output().expect("wait");
+    if !o.status.success() {
+        eprintln!("{}", String::from_utf8_lossy(&o.stderr));
+    }
+    o.status.code().unwrap_or(-1)
+}
+
+/// Each complete condition's samples, as exact bit patterns.
+fn condition_samples(dir: &Path) -> Vec<(String, Vec<(i64, [u64; 6])>)> {
+    let plan = robofly::sweep::SweepPlan::load_run_dir(dir).expect("plan");
+    let reader = robofly::record::BagReader::open(dir.join("bag")).expect("bag");
+    let by_file = robofly::analysis::read_samples_by_file(&dir.join("bag")).expect("samples");
+    let mut out = Vec::new();
+    for m in reader.metadata().expect("metadata") {
+        let Some(i) = m.name.strip_prefix("condition/") else {
+            continue;
+        };
+        let i: usize = i.parse().expect("index");
+        let s = &plan.schedule[i];
+        let samples = by_file[m.file_index]
+            .iter()
+            .filter(|x| x.t_ns >= s.start_ns && x.t_ns <= s.end_ns)
+            .map(|x| (x.t_ns, x.wrench.map(f64::to_bits)))
+            .collect();
+        out.push((s.name.clone(), samples));
+    }
+    out.sort_by(|a, b| a.0.cmp(&b.0));
+    out
+}
+
+#[test]
+fn issue_7_kill_9_then_resume_equals_an_uninterrupted_run() {
+    if child_main() {
+        return;
+    }
+    const TEST: &str = "issue_7_kill_9_then_resume_equals_an_uninterrupted_run";
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let sweep = sweep_file(tmp.path());
+    let whole = tmp.path().join("whole");
+    assert_eq!(run_to_end(TEST, &sweep, Some(&whole), None), 0);
+
+    let cut = tmp.path().join("cut");
+    let mut child = spawn(TEST, &sweep, Some(&cut), None);
+    let lines = wait_for_conditions(&mut child, 2);
+    assert!(
+        lines.iter().any(|l| l.starts_with("[2/")),
+        "the sweep did not get to its second condition: {lines:?}"
+    );
+    // SIGKILL: no handler runs, nothing is finished.
+    child.kill().expect("kill -9");
+    let status = child.wait().expect("wait");
+    assert_eq!(
+        std::os::unix::process::ExitStatusExt::signal(&status),
+        Some(9)
+    );
+    assert!(
+        !cut.join("report.md").exists(),
+        "a killed run writes no report"
+    );
+
+    assert_eq!(run_to_end(TEST, &sweep, None, Some(&cut)), 0, "resume");
+    let a = std::fs::read(whole.join("results.csv")).expect("whole results");
+    let b = std::fs::read(cut.join("results.csv")).expect("resumed results");
+    assert_eq!(
+        String::from_utf8_lossy(&a),
+        String::from_utf8_lossy(&b),
+        "resumed results differ from the uninterrupted run's"
+    );
+    let (sa, sb) = (condition_samples(&whole), condition_samples(&cut));
+    assert_eq!(sa.len(), 4);
+    assert_eq!(sa, sb, "recorded samples differ");
+    // The resumed run appended a second file to the same bag.
+    let files = robofly::record::BagReader::open(cut.join("bag"))
+        .expect("bag")
+        .files()
+        .len();
+    assert_eq!(files, 2);
+}
+
+#[test]
+fn issue_7_sigterm_parks_finishes_the_bag_and_writes_a_partial_report() {
+    if child_main() {
+        return;
+    }
+    const TEST: &str = "issue_7_sigterm_parks_finishes_the_bag_and_writes_a_partial_report";
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let sweep = sweep_file(tmp.path());
+    let out = tmp.path().join("out");
+    let mut child = spawn(TEST, &sweep, Some(&out), None);
+    let _ = wait_for_conditions(&mut child, 1);
+    // SAFETY: kill(2) on the child's pid.
+    let r = unsafe { libc_kill(child.id() as i32, 15) };
+    assert_eq!(r, 0);
+    let status = child.wait().expect("wait");
+    assert_eq!(status.code(), Some(143), "128 + SIGTERM");
+    let report = std::fs::read_to_string(out.join("report.md")).expect("partial report");
+    assert!(report.contains("PARTIAL"), "{report}");
+    assert!(report.contains("interrupted by a signal"), "{report}");
+    // The bag is complete: no repair needed, and rosbags opens it.
+    let status = robofly::record::inspect_bag(&out.join("bag")).expect("inspect");
+    assert!(status.is_complete(), "{status}");
+    let py = ros2_support::python(&["rosbags"]).expect("python with rosbags");
+    let o = Command::new(py)
+        .arg("-c")
+        .arg(
+            "import sys\nfrom rosbags.rosbag2 import Reader\nwith Reader(sys.argv[1]) as r:\n    \
+             print(r.message_count)\n",
+        )
+        .arg(out.join("bag"))
+        .output()
+        .expect("python");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let n: u64 = String::from_utf8_lossy(&o.stdout)
+        .trim()
+        .parse()
+        .expect("count");
+    assert!(n > 1000, "rosbags saw only {n} messages");
+}
+
+unsafe extern "C" {
+    #[link_name = "kill"]
+    fn libc_kill(pid: i32, sig: i32) -> i32;
+}
