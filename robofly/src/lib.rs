@@ -14,7 +14,6 @@ macro_rules! progress {
         let _ = writeln!(std::io::stderr(), $($arg)*);
     }};
 }
-pub(crate) use progress;
 
 pub mod analysis;
 pub mod cli;
