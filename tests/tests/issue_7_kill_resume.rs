@@ -115,7 +115,9 @@ fn run_to_end(test: &str, sweep: &Path, out: Option<&Path>, resume: Option<&Path
 fn condition_samples(dir: &Path) -> Vec<(String, Vec<(i64, [u64; 6])>)> {
     let plan = robofly::sweep::SweepPlan::load_run_dir(dir).expect("plan");
     let reader = robofly::record::BagReader::open(dir.join("bag")).expect("bag");
-    let by_file = robofly::analysis::read_samples_by_file(&dir.join("bag")).expect("samples");
+    let by_file =
+        robofly::analysis::read_samples_by_file(&dir.join("bag"), robofly::topics::WRENCH_BATCH)
+            .expect("samples");
     let mut out = Vec::new();
     for m in reader.metadata().expect("metadata") {
         let Some(i) = m.name.strip_prefix("condition/") else {

@@ -105,17 +105,18 @@ pub struct Sample {
     pub flags: u8,
 }
 
-/// Every F/T sample of `/robofly/wrench_batch` of a bag folder, one vector per file, each in
-/// time order (a sample recorded twice — a condition cut off by a kill and rerun into the
-/// next file — stays in its own file).
+/// Every F/T sample of the batch topic `topic` (e.g. `/robofly/wrench_batch`) of a bag folder,
+/// one vector per file, each in time order (a sample recorded twice — a condition cut off by a
+/// kill and rerun into the next file — stays in its own file).
 pub fn read_samples_by_file(
     bag_dir: &std::path::Path,
+    topic: &str,
 ) -> Result<Vec<Vec<Sample>>, crate::record::RecordError> {
     let reader = crate::record::BagReader::open(bag_dir)?;
     let mut out: Vec<Vec<Sample>> = vec![Vec::new(); reader.files().len()];
     for m in reader.messages() {
         let m = m?;
-        if m.topic() != crate::topics::WRENCH_BATCH {
+        if m.topic() != topic {
             continue;
         }
         let b: crate::wire::WrenchBatch = m.decode()?;

@@ -25,6 +25,8 @@ pub struct StreamConfig {
     pub rig_timeout_s: f64,
     /// How long to wait for discovery and matching of every endpoint (wall s); default 20.
     pub connect_timeout_s: f64,
+    /// The rig's topic and service names (its namespace); default `/robofly`.
+    pub topics: topics::Topics,
 }
 
 impl Default for StreamConfig {
@@ -35,6 +37,7 @@ impl Default for StreamConfig {
             chunk: 20,
             rig_timeout_s: 20.0,
             connect_timeout_s: 20.0,
+            topics: topics::Topics::default(),
         }
     }
 }
@@ -193,22 +196,22 @@ fn unix_ns() -> i64 {
 /// batched wrench, joint states and diagnostics. Not recorded: the per-sample best-effort
 /// `/robofly/wrench` (for viewers; it may drop samples, every sample is in the batches) and
 /// `/clock` (players regenerate it).
-pub fn add_recorded_topics(bag: &mut BagWriter) -> Result<(), RecordError> {
+pub fn add_recorded_topics(bag: &mut BagWriter, names: &topics::Topics) -> Result<(), RecordError> {
     bag.add_topic::<JointTrajectory>(
-        topics::JOINT_SETPOINTS,
+        &names.joint_setpoints,
         &topics::setpoint_qos().rosbag2_yaml(),
     )?;
     bag.add_topic::<ActuatorTrajectory>(
-        topics::ACTUATOR_SETPOINTS,
+        &names.actuator_setpoints,
         &topics::setpoint_qos().rosbag2_yaml(),
     )?;
-    bag.add_topic::<WrenchBatch>(topics::WRENCH_BATCH, &topics::batch_qos().rosbag2_yaml())?;
+    bag.add_topic::<WrenchBatch>(&names.wrench_batch, &topics::batch_qos().rosbag2_yaml())?;
     bag.add_topic::<JointState>(
-        topics::JOINT_STATES,
+        &names.joint_states,
         &topics::joint_state_qos().rosbag2_yaml(),
     )?;
     bag.add_topic::<DiagnosticArray>(
-        topics::DIAGNOSTICS,
+        &names.diagnostics,
         &topics::diagnostics_qos().rosbag2_yaml(),
     )?;
     Ok(())
@@ -244,14 +247,15 @@ impl<T: Transport> Controller<T> {
                 });
             }
         }
+        let n = &cfg.topics;
         let io = Endpoints {
-            joints: t.publisher(topics::JOINT_SETPOINTS, topics::setpoint_qos())?,
-            actuators: t.publisher(topics::ACTUATOR_SETPOINTS, topics::setpoint_qos())?,
-            batches: t.subscriber(topics::WRENCH_BATCH, topics::batch_qos())?,
-            joint_states: t.subscriber(topics::JOINT_STATES, topics::joint_state_qos())?,
-            diagnostics: t.subscriber(topics::DIAGNOSTICS, topics::diagnostics_qos())?,
-            begin: t.service_client(topics::BEGIN_SEGMENT, topics::BEGIN_SEGMENT_TYPE)?,
-            park: t.service_client(topics::PARK, topics::TRIGGER)?,
+            joints: t.publisher(&n.joint_setpoints, topics::setpoint_qos())?,
+            actuators: t.publisher(&n.actuator_setpoints, topics::setpoint_qos())?,
+            batches: t.subscriber(&n.wrench_batch, topics::batch_qos())?,
+            joint_states: t.subscriber(&n.joint_states, topics::joint_state_qos())?,
+            diagnostics: t.subscriber(&n.diagnostics, topics::diagnostics_qos())?,
+            begin: t.service_client(&n.begin_segment, topics::BEGIN_SEGMENT_TYPE)?,
+            park: t.service_client(&n.park, topics::TRIGGER)?,
         };
         Ok(Controller {
             io,
@@ -456,8 +460,12 @@ impl<T: Transport> Controller<T> {
                     Ok(()) | Err(TransportError::WouldBlock { .. }) => {}
                     Err(e) => return Err(e.into()),
                 }
-                bag.write(topics::JOINT_SETPOINTS, nonneg(chunk_start), &jt)?;
-                bag.write(topics::ACTUATOR_SETPOINTS, nonneg(chunk_start), &at)?;
+                bag.write(&self.cfg.topics.joint_setpoints, nonneg(chunk_start), &jt)?;
+                bag.write(
+                    &self.cfg.topics.actuator_setpoints,
+                    nonneg(chunk_start),
+                    &at,
+                )?;
                 report.setpoints += (end - next) as u64;
                 report.chunks += 1;
                 next = end;
@@ -474,7 +482,7 @@ impl<T: Transport> Controller<T> {
                     points: vec![],
                 };
                 self.io.joints.publish(&eos)?;
-                bag.write(topics::JOINT_SETPOINTS, nonneg(end_ns), &eos)?;
+                bag.write(&self.cfg.topics.joint_setpoints, nonneg(end_ns), &eos)?;
                 sent_end = true;
             }
             if known_ns >= end_ns && known_js_ns >= end_ns {
@@ -523,7 +531,7 @@ impl<T: Transport> Controller<T> {
                     newest = newest.max(t0 + (n - 1) * i64::from(b.sample_period_ns));
                 }
                 report.batch_samples += n as u64;
-                bag.write(topics::WRENCH_BATCH, nonneg(t0), &b)?;
+                bag.write(&self.cfg.topics.wrench_batch, nonneg(t0), &b)?;
             }
             item = self.io.batches.try_recv_from()?;
         }
@@ -534,20 +542,30 @@ impl<T: Transport> Controller<T> {
             let t = m.header.stamp.as_nanos();
             newest_js = newest_js.max(t);
             report.joint_states += 1;
-            bag.write(topics::JOINT_STATES, nonneg(t), &m)?;
+            bag.write(&self.cfg.topics.joint_states, nonneg(t), &m)?;
         }
         while let Some((m, w)) = self.io.diagnostics.try_recv_from()? {
-            if !is_rig(&mut self.disturbances, w, 2) {
+            // `/diagnostics` is shared by every node of the graph: other writers there are
+            // not a disturbance, just not this rig.
+            if rig.is_some_and(|ids| ids[2] != w) {
                 continue;
             }
-            bag.write(topics::DIAGNOSTICS, nonneg(m.header.stamp.as_nanos()), &m)?;
+            bag.write(
+                &self.cfg.topics.diagnostics,
+                nonneg(m.header.stamp.as_nanos()),
+                &m,
+            )?;
             self.read_diagnostics(&m)?;
         }
         Ok((newest, newest_js))
     }
 
     fn read_diagnostics(&mut self, m: &DiagnosticArray) -> Result<(), StreamError> {
-        for st in &m.status {
+        for st in m
+            .status
+            .iter()
+            .filter(|st| st.name == self.cfg.topics.status_name)
+        {
             let get = |k: &str| {
                 st.values
                     .iter()

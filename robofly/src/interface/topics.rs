@@ -1,7 +1,87 @@
 //! Names and QoS of every topic and service of the rig interface
 //! (documented in `docs/ros2-interface.md`).
+//!
+//! A rig's names are relative to its namespace (default `/robofly`), as ROS resolves
+//! relative names against a node's namespace: [`Topics::new("/rig2")`](Topics::new) gives
+//! `/rig2/wrench`, `/rig2/rig/tare`, … so two rigs run side by side. `/clock` and
+//! `/diagnostics` are global, as ROS defines them. The constants below are the names in the
+//! default namespace.
 
-use crate::transport::Qos;
+use crate::transport::{Qos, TransportError, check_name};
+
+/// The names of one rig's topics and services.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Topics {
+    /// Namespace (absolute, e.g. `/robofly`).
+    pub namespace: String,
+    /// `geometry_msgs/msg/WrenchStamped`, one per sample.
+    pub wrench: String,
+    /// `robofly_msgs/msg/WrenchBatch`.
+    pub wrench_batch: String,
+    /// `sensor_msgs/msg/JointState`.
+    pub joint_states: String,
+    /// `trajectory_msgs/msg/JointTrajectory` (controller → rig).
+    pub joint_setpoints: String,
+    /// `robofly_msgs/msg/ActuatorTrajectory` (controller → rig).
+    pub actuator_setpoints: String,
+    /// `diagnostic_msgs/msg/DiagnosticArray` (global `/diagnostics`).
+    pub diagnostics: String,
+    /// `robofly_msgs/srv/BeginSegment`.
+    pub begin_segment: String,
+    /// `std_srvs/srv/Trigger`: tare.
+    pub tare: String,
+    /// `std_srvs/srv/Trigger`: park.
+    pub park: String,
+    /// `std_srvs/srv/Trigger`: emergency stop.
+    pub emergency_stop: String,
+    /// Name of the rig's diagnostic status (`<namespace without leading />/rig`).
+    pub status_name: String,
+}
+
+impl Topics {
+    /// The names under `namespace` (absolute; `/` alone is not allowed).
+    pub fn new(namespace: &str) -> Result<Self, TransportError> {
+        let ns = namespace.trim_end_matches('/');
+        check_name(ns)?;
+        let n = |rel: &str| format!("{ns}/{rel}");
+        Ok(Topics {
+            namespace: ns.to_string(),
+            wrench: n("wrench"),
+            wrench_batch: n("wrench_batch"),
+            joint_states: n("joint_states"),
+            joint_setpoints: n("joint_setpoints"),
+            actuator_setpoints: n("actuator_setpoints"),
+            diagnostics: DIAGNOSTICS.to_string(),
+            begin_segment: n("rig/begin_segment"),
+            tare: n("rig/tare"),
+            park: n("rig/park"),
+            emergency_stop: n("rig/emergency_stop"),
+            status_name: format!("{}/rig", ns.trim_start_matches('/')),
+        })
+    }
+}
+
+impl Default for Topics {
+    fn default() -> Self {
+        Topics {
+            namespace: NAMESPACE.into(),
+            wrench: WRENCH.into(),
+            wrench_batch: WRENCH_BATCH.into(),
+            joint_states: JOINT_STATES.into(),
+            joint_setpoints: JOINT_SETPOINTS.into(),
+            actuator_setpoints: ACTUATOR_SETPOINTS.into(),
+            diagnostics: DIAGNOSTICS.into(),
+            begin_segment: BEGIN_SEGMENT.into(),
+            tare: TARE.into(),
+            park: PARK.into(),
+            emergency_stop: EMERGENCY_STOP.into(),
+            status_name: "robofly/rig".into(),
+        }
+    }
+}
+
+/// The default namespace.
+pub const NAMESPACE: &str = "/robofly";
 
 /// `geometry_msgs/msg/WrenchStamped`, one per F/T sample, sensor frame, N and N·m.
 pub const WRENCH: &str = "/robofly/wrench";
@@ -13,8 +93,9 @@ pub const JOINT_STATES: &str = "/robofly/joint_states";
 pub const JOINT_SETPOINTS: &str = "/robofly/joint_setpoints";
 /// `robofly_msgs/msg/ActuatorTrajectory`, actuator-level setpoints (chunks).
 pub const ACTUATOR_SETPOINTS: &str = "/robofly/actuator_setpoints";
-/// `diagnostic_msgs/msg/DiagnosticArray`, rig health.
-pub const DIAGNOSTICS: &str = "/robofly/diagnostics";
+/// `diagnostic_msgs/msg/DiagnosticArray`, rig health (global, as `diagnostic_aggregator`
+/// expects).
+pub const DIAGNOSTICS: &str = "/diagnostics";
 /// `rosgraph_msgs/msg/Clock`, rig time.
 pub const CLOCK: &str = "/clock";
 /// `std_srvs/srv/Trigger`: zero the F/T sensor.
@@ -63,4 +144,22 @@ pub const fn diagnostics_qos() -> Qos {
 /// Clock: Reliable, KeepLast(100) (a BestEffort `/clock` reader, as in rclcpp, matches).
 pub const fn clock_qos() -> Qos {
     Qos::reliable(100)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_resolve_against_the_namespace() {
+        assert_eq!(Topics::new(NAMESPACE).unwrap(), Topics::default());
+        let t = Topics::new("/lab/rig2/").unwrap();
+        assert_eq!(t.wrench, "/lab/rig2/wrench");
+        assert_eq!(t.park, "/lab/rig2/rig/park");
+        assert_eq!(t.diagnostics, "/diagnostics");
+        assert_eq!(t.status_name, "lab/rig2/rig");
+        assert!(Topics::new("rig2").is_err());
+        assert!(Topics::new("/").is_err());
+        assert!(Topics::new("/a b").is_err());
+    }
 }

@@ -81,6 +81,8 @@ pub struct RigNodeConfig {
     /// runs rig and controller together). `None`: the first `begin_segment` binds the rig to
     /// its controller; without any `begin_segment` chunks from any writer are executed.
     pub authorized_writer: Option<WriterId>,
+    /// Topic and service names (the rig's namespace); default `/robofly`.
+    pub topics: topics::Topics,
 }
 
 impl Default for RigNodeConfig {
@@ -106,6 +108,7 @@ impl Default for RigNodeConfig {
             max_time_s: None,
             keep_samples: false,
             authorized_writer: None,
+            topics: topics::Topics::default(),
         }
     }
 }
@@ -213,21 +216,22 @@ struct Endpoints {
 
 impl Endpoints {
     fn create<T: Transport>(t: &mut T, cfg: &RigNodeConfig) -> Result<Self, TransportError> {
+        let n = &cfg.topics;
         Ok(Endpoints {
-            wrench: t.publisher(topics::WRENCH, topics::wrench_qos())?,
-            batch: t.publisher(topics::WRENCH_BATCH, topics::batch_qos())?,
-            joints: t.publisher(topics::JOINT_STATES, topics::joint_state_qos())?,
-            diagnostics: t.publisher(topics::DIAGNOSTICS, topics::diagnostics_qos())?,
+            wrench: t.publisher(&n.wrench, topics::wrench_qos())?,
+            batch: t.publisher(&n.wrench_batch, topics::batch_qos())?,
+            joints: t.publisher(&n.joint_states, topics::joint_state_qos())?,
+            diagnostics: t.publisher(&n.diagnostics, topics::diagnostics_qos())?,
             clock: if cfg.publish_clock {
                 Some(t.clock_publisher(topics::clock_qos())?)
             } else {
                 None
             },
-            setpoints: t.subscriber(topics::JOINT_SETPOINTS, topics::setpoint_qos())?,
-            begin: t.service_server(topics::BEGIN_SEGMENT, topics::BEGIN_SEGMENT_TYPE)?,
-            tare: t.service_server(topics::TARE, topics::TRIGGER)?,
-            park: t.service_server(topics::PARK, topics::TRIGGER)?,
-            estop: t.service_server(topics::EMERGENCY_STOP, topics::TRIGGER)?,
+            setpoints: t.subscriber(&n.joint_setpoints, topics::setpoint_qos())?,
+            begin: t.service_server(&n.begin_segment, topics::BEGIN_SEGMENT_TYPE)?,
+            tare: t.service_server(&n.tare, topics::TRIGGER)?,
+            park: t.service_server(&n.park, topics::TRIGGER)?,
+            estop: t.service_server(&n.emergency_stop, topics::TRIGGER)?,
         })
     }
 
@@ -568,9 +572,10 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
             // lose the first samples. The controller asks again.
             return BeginSegmentResponse {
                 success: false,
-                message: "not ready: no subscriber matched on /robofly/wrench_batch and \
-                          /robofly/joint_states yet"
-                    .into(),
+                message: format!(
+                    "not ready: no subscriber matched on {} and {} yet",
+                    self.cfg.topics.wrench_batch, self.cfg.topics.joint_states
+                ),
                 rig_writers: vec![],
             };
         }
@@ -936,7 +941,7 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
             },
             status: vec![DiagnosticStatus {
                 level,
-                name: "robofly/rig".into(),
+                name: self.cfg.topics.status_name.clone(),
                 message,
                 hardware_id: "robofly".into(),
                 values: vec![

@@ -277,7 +277,7 @@ impl SweepRun {
             .with_context(|| format!("creating {}", out_dir.display()))?;
         plan.write_into(out_dir)?;
         let mut bag = BagWriter::create(out_dir.join(files::BAG))?;
-        controller::stream::add_recorded_topics(&mut bag)?;
+        controller::stream::add_recorded_topics(&mut bag, &crate::topics::Topics::default())?;
         let sweep_toml = std::fs::read_to_string(out_dir.join(files::SWEEP))?;
         bag.write_run_info(&plan.rig.to_toml_string()?, Some(&sweep_toml))?;
         Ok(SweepRun {
@@ -294,7 +294,7 @@ impl SweepRun {
         let plan = SweepPlan::load_run_dir(out_dir)?;
         let bag_dir = out_dir.join(files::BAG);
         let (mut bag, done_before) = open_for_resume(&bag_dir)?;
-        controller::stream::add_recorded_topics(&mut bag)?;
+        controller::stream::add_recorded_topics(&mut bag, &crate::topics::Topics::default())?;
         let done_before: Vec<usize> = done_before
             .into_iter()
             .filter(|&i| i < plan.conditions.len())
@@ -698,6 +698,6 @@ fn wrench_samples(
     bag_dir: &Path,
 ) -> anyhow::Result<(BTreeMap<usize, usize>, Vec<Vec<analysis::Sample>>)> {
     let files = complete_conditions(bag_dir)?;
-    let by_file = analysis::read_samples_by_file(bag_dir)?;
+    let by_file = analysis::read_samples_by_file(bag_dir, crate::topics::WRENCH_BATCH)?;
     Ok((files, by_file))
 }
