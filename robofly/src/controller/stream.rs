@@ -333,7 +333,7 @@ impl<T: Transport> Controller<T> {
 
     /// Announce `seg` to the rig. The request is idempotent (the rig ignores a repeat of the
     /// segment in progress), so a request lost while discovery settles is simply sent again.
-    fn begin(&mut self, seg: &Segment) -> Result<(), StreamError> {
+    fn begin(&mut self, seg: &Segment) -> Result<BeginSegmentResponse, StreamError> {
         let req = BeginSegmentRequest {
             session: self.session.clone(),
             controller_writer: self.setpoint_writer().hex(),
@@ -378,7 +378,7 @@ impl<T: Transport> Controller<T> {
             });
         }
         self.rig = Some(got);
-        Ok(())
+        Ok(resp)
     }
 
     /// Stream one planned segment (setpoints every `1/control_rate_hz` from `seg.start_ns`)
@@ -398,10 +398,18 @@ impl<T: Transport> Controller<T> {
                 reason: "a segment needs at least one setpoint",
             });
         }
-        self.begin(seg)?;
+        let rig = self.begin(seg)?;
         let dt_ns = (1e9 / self.cfg.control_rate_hz).round() as i64;
         let lookahead_ns = (self.cfg.lookahead_s * 1e9).round() as i64;
-        let start_ns = seg.start_ns;
+        // A lock-step rig starts the segment where the timeline puts it; a real-time rig runs
+        // on its own clock, so the segment starts a look-ahead plus half a second after the
+        // rig's `now`, on the control grid.
+        let start_ns = if rig.lockstep {
+            seg.start_ns
+        } else {
+            let t = rig.now.as_nanos() + lookahead_ns + 500_000_000;
+            t.div_euclid(dt_ns) * dt_ns + dt_ns
+        };
         let end_ns = start_ns + (plan.len() - 1) as i64 * dt_ns;
         let mut report = SegmentReport {
             start_ns,

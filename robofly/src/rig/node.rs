@@ -325,7 +325,8 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
         let dt_ns = (1e9 / cfg.sensor_rate_hz).round() as i64;
         let io = Endpoints::create(t, cfg)?;
         let t0 = match cfg.mode {
-            ClockMode::RealTime => wall_ns(),
+            // On the step grid, so that setpoints on whole control periods land on steps.
+            ClockMode::RealTime => wall_ns().div_euclid(dt_ns) * dt_ns,
             ClockMode::LockStep => 0,
         };
         Ok(RigNode {
@@ -366,11 +367,22 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
         self.io.writer_ids()
     }
 
-    /// Run until `stop` is set or `max_time_s` of rig time has passed.
+    /// Run until `stop` is set or `max_time_s` of rig time has passed. A stop while the wings
+    /// move parks them first (smoothly, `stop_time_s`), then returns.
     pub fn run(mut self, stop: &AtomicBool) -> Result<RigReport, RigError> {
         let t0_ns = self.now_ns;
         self.publish_clock(true)?;
-        while !stop.load(Ordering::Relaxed) {
+        let mut parking = false;
+        loop {
+            if stop.load(Ordering::Relaxed) {
+                if matches!(self.motion, Motion::Idle | Motion::EStopped) {
+                    break;
+                }
+                if !parking {
+                    parking = true;
+                    self.park();
+                }
+            }
             if let Some(max) = self.cfg.max_time_s
                 && (self.now_ns - t0_ns) as f64 * 1e-9 >= max
             {
@@ -477,6 +489,21 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
             self.report.refused_chunks += 1;
             return;
         }
+        if self.motion == Motion::Idle
+            && !self.lockstep()
+            && m.header.stamp.as_nanos() + m.points[0].time_from_start.as_nanos()
+                < self.now_ns - self.dt_ns
+        {
+            // A stream whose first point is already due would start mid-trajectory: refuse it
+            // and latch, so the controller learns of it instead of a jump.
+            self.report.refused_chunks += 1;
+            self.fault(format!(
+                "a stream starting at t = {:.6} s arrived at t = {:.6} s (already due)",
+                m.header.stamp.as_secs_f64(),
+                self.now_ns as f64 * 1e-9
+            ));
+            return;
+        }
         self.buffer.end_of_stream = false;
         match self.buffer.insert(&m) {
             Ok(_) => {
@@ -537,7 +564,7 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
             BeginSegmentResponse {
                 success: false,
                 message,
-                rig_writers: vec![],
+                ..Default::default()
             }
         };
         let Some(writer) = WriterId::from_hex(&req.controller_writer) else {
@@ -562,10 +589,20 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
                 "emergency-stopped: restart the rig node to recover".into(),
             );
         }
+        if !self.lockstep() && matches!(self.motion, Motion::Stopping { .. }) {
+            // A real-time stop in progress ends first; then the new segment starts from rest.
+            return BeginSegmentResponse {
+                success: false,
+                message: "not ready: the wings are still coming to rest".into(),
+                ..Default::default()
+            };
+        }
         let ok = |rig: &Self, message: String| BeginSegmentResponse {
             success: true,
             message,
             rig_writers: rig.writer_ids().iter().map(WriterId::hex).collect(),
+            now: Time::from_nanos(rig.now_ns),
+            lockstep: rig.lockstep(),
         };
         if self.io.batch.matched() == 0 || self.io.joints.matched() == 0 {
             // Discovery has not matched a reader of the rig's data yet: streaming now could
@@ -576,7 +613,7 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
                     "not ready: no subscriber matched on {} and {} yet",
                     self.cfg.topics.wrench_batch, self.cfg.topics.joint_states
                 ),
-                rig_writers: vec![],
+                ..Default::default()
             };
         }
         let session = Session {

@@ -253,6 +253,8 @@ pub struct SweepRun {
     plan: SweepPlan,
     out_dir: PathBuf,
     bag: Option<BagWriter>,
+    /// Run against a rig node already on the graph instead of the built-in one.
+    external_rig: bool,
     /// Conditions already complete in the bag (from an earlier, interrupted run).
     done_before: Vec<usize>,
 }
@@ -284,6 +286,7 @@ impl SweepRun {
             plan,
             out_dir: out_dir.to_path_buf(),
             bag: Some(bag),
+            external_rig: false,
             done_before: Vec::new(),
         })
     }
@@ -303,6 +306,7 @@ impl SweepRun {
             plan,
             out_dir: out_dir.to_path_buf(),
             bag: Some(bag),
+            external_rig: false,
             done_before,
         })
     }
@@ -315,6 +319,12 @@ impl SweepRun {
     /// The run folder.
     pub fn out_dir(&self) -> &Path {
         &self.out_dir
+    }
+
+    /// Stream to a rig node that is already on the graph (`robofly rig`, or a real RoboFly
+    /// driver implementing docs/ros2-interface.md) instead of starting the built-in one.
+    pub fn use_external_rig(&mut self) {
+        self.external_rig = true;
     }
 
     /// The conditions still to run.
@@ -381,34 +391,40 @@ impl SweepRun {
         };
         let park = node_cfg.park_pose;
         let rig_stop = Arc::new(AtomicBool::new(false));
-        let (tx, rx) = std::sync::mpsc::channel::<[WriterId; 4]>();
-        let rig_thread = {
+        // The built-in simulated rig in a thread of its own (its own participant), unless the
+        // rig is an external node on the graph.
+        let mut rig_thread = None;
+        let mut rig_ids = None;
+        if !self.external_rig {
+            let (tx, rx) = std::sync::mpsc::channel::<[WriterId; 4]>();
             let (rig_stop, node_cfg, rig_cfg) =
                 (rig_stop.clone(), node_cfg.clone(), plan.rig.clone());
             let seed = plan.cfg.seed;
-            std::thread::Builder::new()
+            match std::thread::Builder::new()
                 .name("rig".into())
                 .spawn(move || {
                     crate::rig::run_rig_sim(kind, net, &node_cfg, rig_cfg, seed, rig_stop, Some(tx))
-                })
-        };
-        let rig_thread = match rig_thread {
-            Ok(h) => h,
-            Err(e) => {
-                ex.error = Some(format!("cannot start the rig thread: {e}"));
-                return ex;
+                }) {
+                Ok(h) => rig_thread = Some(h),
+                Err(e) => {
+                    ex.error = Some(format!("cannot start the rig thread: {e}"));
+                    return ex;
+                }
             }
-        };
+            rig_ids = Some(rx);
+        }
         let bag = self.bag.as_mut().expect("the bag is open until finish");
         let map = RigMotorMap(rig_model::motor_map::MotorMap::new(&plan.rig));
         let pending: Vec<usize> = (0..plan.conditions.len())
             .filter(|i| !self.done_before.contains(i))
             .collect();
         let r: Result<(), anyhow::Error> = (|| {
-            let ids = rx
-                .recv()
-                .map_err(|_| anyhow::anyhow!("the simulated rig did not start"))?;
-            ctl.expect_rig_writers(ids);
+            if let Some(rx) = rig_ids {
+                let ids = rx
+                    .recv()
+                    .map_err(|_| anyhow::anyhow!("the simulated rig did not start"))?;
+                ctl.expect_rig_writers(ids);
+            }
             ctl.connect()?;
             for &i in &pending {
                 let s = &plan.schedule[i];
@@ -422,13 +438,21 @@ impl SweepRun {
                 let rep = ctl
                     .run_segment(&seg, &points, &map, bag, stop)
                     .with_context(|| format!("streaming condition `{}`", s.name))?;
+                // A real-time rig places the segment on its own clock: the window moves with it.
+                let shift = rep.start_ns - s.start_ns;
                 let mut meta = BTreeMap::new();
                 meta.insert("name".to_string(), s.name.clone());
                 meta.insert("index".to_string(), i.to_string());
-                meta.insert("start_ns".to_string(), s.start_ns.to_string());
-                meta.insert("end_ns".to_string(), s.end_ns.to_string());
-                meta.insert("average_from_ns".to_string(), s.window_ns.0.to_string());
-                meta.insert("average_to_ns".to_string(), s.window_ns.1.to_string());
+                meta.insert("start_ns".to_string(), rep.start_ns.to_string());
+                meta.insert("end_ns".to_string(), rep.end_ns.to_string());
+                meta.insert(
+                    "average_from_ns".to_string(),
+                    (s.window_ns.0 + shift).to_string(),
+                );
+                meta.insert(
+                    "average_to_ns".to_string(),
+                    (s.window_ns.1 + shift).to_string(),
+                );
                 meta.insert("seed".to_string(), s.seed.to_string());
                 meta.insert(
                     "robot_frequency_hz".to_string(),
@@ -470,16 +494,18 @@ impl SweepRun {
         }
         ex.disturbances = ctl.disturbances().clone();
         rig_stop.store(true, Ordering::Relaxed);
-        match rig_thread.join() {
-            Ok(Ok(rep)) => ex.rig = rep,
-            Ok(Err(e)) => {
-                let msg = format!("the simulated rig node failed: {e}");
-                ex.error = Some(match ex.error.take() {
-                    Some(prev) => format!("{prev}; {msg}"),
-                    None => msg,
-                });
+        if let Some(h) = rig_thread {
+            match h.join() {
+                Ok(Ok(rep)) => ex.rig = rep,
+                Ok(Err(e)) => {
+                    let msg = format!("the simulated rig node failed: {e}");
+                    ex.error = Some(match ex.error.take() {
+                        Some(prev) => format!("{prev}; {msg}"),
+                        None => msg,
+                    });
+                }
+                Err(_) => ex.error = Some("the rig thread panicked".into()),
             }
-            Err(_) => ex.error = Some("the rig thread panicked".into()),
         }
         drop(ctl);
         ex.disturbances.rig_foreign_chunks = ex
@@ -514,9 +540,9 @@ impl SweepRun {
             .into_iter()
             .filter(|i| files.contains_key(i))
             .collect();
-        let samples_of = |i: usize| by_file[files[&i]].as_slice();
         let n_samples: usize = by_file.iter().map(Vec::len).sum();
-        let results = analyse(plan, &complete, samples_of)?;
+        let recorded: Vec<(usize, Recorded)> = complete.iter().map(|i| (*i, files[i])).collect();
+        let results = analyse(plan, &recorded, &by_file)?;
         let partial = complete.len() < plan.conditions.len();
         let mut header = vec![
             format!("sweep `{}` from {}", plan.cfg.name, plan.source),
@@ -612,22 +638,23 @@ fn unix_s() -> u64 {
         .map_or(0, |d| d.as_secs())
 }
 
-/// Analyse the complete conditions `complete` of `plan` from the recorded samples
-/// (`samples_of(i)`: condition `i`'s file's samples, in time order).
-pub fn analyse<'s>(
+/// Analyse the complete conditions of `plan` (index and record) from the recorded samples
+/// (per bag file, in time order), each over the window its record names.
+pub fn analyse(
     plan: &SweepPlan,
-    complete: &[usize],
-    samples_of: impl Fn(usize) -> &'s [analysis::Sample],
+    complete: &[(usize, Recorded)],
+    by_file: &[Vec<analysis::Sample>],
 ) -> anyhow::Result<Vec<ConditionResult>> {
     let dt_ns = (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64;
     let qs = QsModel::new(QsConfig::fly_horizontal_stroke_plane())?;
     let n_qs = 1000;
     let mut inputs = Vec::with_capacity(complete.len());
     // The baseline (global wingbeat, condition 0) must be complete for increments.
-    for &i in complete {
+    for &(i, rec) in complete {
         let c = &plan.conditions[i];
-        let (from, to) = plan.schedule[i].window_ns;
-        let window = analysis::window(&c.name, samples_of(i), from, to, dt_ns)?;
+        let (from, to) = rec.window_ns;
+        let samples = by_file.get(rec.file_index).map_or(&[][..], Vec::as_slice);
+        let window = analysis::window(&c.name, samples, from, to, dt_ns)?;
         if let Some(d) = window.defect()
             && plan.cfg.flagged_windows == "fail"
         {
@@ -666,16 +693,40 @@ fn checkpoint(bag: &mut BagWriter) -> anyhow::Result<()> {
     Ok(bag.checkpoint()?)
 }
 
-/// The complete conditions of a bag folder: `condition/NNN` records, with the file each is in.
-fn complete_conditions(bag_dir: &Path) -> anyhow::Result<BTreeMap<usize, usize>> {
+/// A complete condition as its `condition/NNN` record tells it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Recorded {
+    /// The file of the bag the record (and the condition's samples) is in.
+    pub file_index: usize,
+    /// The averaging window (rig time, ns).
+    pub window_ns: (i64, i64),
+}
+
+/// The complete conditions of a bag folder: `condition/NNN` records.
+pub fn complete_conditions(bag_dir: &Path) -> anyhow::Result<BTreeMap<usize, Recorded>> {
     let reader = crate::record::BagReader::open(bag_dir)?;
     let mut out = BTreeMap::new();
     for m in reader.metadata()? {
-        if let Some(idx) = m.name.strip_prefix("condition/")
-            && let Ok(i) = idx.parse::<usize>()
-        {
-            out.insert(i, m.file_index);
-        }
+        let Some(i) = m
+            .name
+            .strip_prefix("condition/")
+            .and_then(|i| i.parse::<usize>().ok())
+        else {
+            continue;
+        };
+        let get = |k: &str| -> anyhow::Result<i64> {
+            m.entries
+                .get(k)
+                .and_then(|v| v.parse().ok())
+                .with_context(|| format!("{}: record {} lacks {k}", bag_dir.display(), m.name))
+        };
+        out.insert(
+            i,
+            Recorded {
+                file_index: m.file_index,
+                window_ns: (get("average_from_ns")?, get("average_to_ns")?),
+            },
+        );
     }
     Ok(out)
 }
@@ -696,7 +747,7 @@ fn open_for_resume(bag_dir: &Path) -> anyhow::Result<(BagWriter, Vec<usize>)> {
 /// (a condition cut off by a kill may have left samples in an earlier file).
 fn wrench_samples(
     bag_dir: &Path,
-) -> anyhow::Result<(BTreeMap<usize, usize>, Vec<Vec<analysis::Sample>>)> {
+) -> anyhow::Result<(BTreeMap<usize, Recorded>, Vec<Vec<analysis::Sample>>)> {
     let files = complete_conditions(bag_dir)?;
     let by_file = analysis::read_samples_by_file(bag_dir, crate::topics::WRENCH_BATCH)?;
     Ok((files, by_file))

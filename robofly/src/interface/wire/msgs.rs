@@ -252,6 +252,10 @@ pub struct BeginSegmentResponse {
     pub message: String,
     /// Writer ids of the rig's publishers: wrench_batch, joint_states, diagnostics, wrench.
     pub rig_writers: Vec<String>,
+    /// The rig's time when it answered.
+    pub now: Time,
+    /// Whether the rig runs in lock-step (and honours `start`).
+    pub lockstep: bool,
 }
 ros_message!(
     BeginSegmentResponse,
