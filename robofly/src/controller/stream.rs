@@ -166,6 +166,9 @@ struct Endpoints {
     park: Box<dyn ServiceClient<TriggerRequest, TriggerResponse>>,
 }
 
+/// An endpoint of [`Controller::connect`]'s checks: its name and whether it is matched.
+type EndpointCheck<'a> = (&'static str, &'a dyn Fn(&Endpoints) -> bool);
+
 /// A controller node: streams segments to one rig and records the rig's publications.
 pub struct Controller<T: Transport> {
     io: Endpoints,
@@ -286,7 +289,7 @@ impl<T: Transport> Controller<T> {
     pub fn connect(&mut self) -> Result<(), StreamError> {
         let timeout = StdDuration::from_secs_f64(self.cfg.connect_timeout_s);
         let deadline = Instant::now() + timeout;
-        let checks: [(&'static str, &dyn Fn(&Endpoints) -> bool); 4] = [
+        let checks: [EndpointCheck; 4] = [
             ("the setpoint publisher (/robofly/joint_setpoints)", &|io| {
                 io.joints.matched() > 0
             }),

@@ -18,6 +18,8 @@ pub struct JointSetpoint {
 /// A quintic blend from (p0, v0, a0) to (p1, 0, 0) over `dur_s` (s), evaluated at `t_s`
 /// (clamped to `[0, dur_s]`): the smooth stop of the rig and the controller's return to the
 /// park pose. Position, rate and acceleration are continuous at both ends.
+// The joint loop indexes several per-joint arrays at once; an index reads clearer than zips.
+#[allow(clippy::needless_range_loop)]
 pub fn quintic_to_rest(
     from: &JointSetpoint,
     to: &[f64; JOINTS],
