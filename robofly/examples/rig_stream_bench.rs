@@ -1,5 +1,5 @@
 //! Benchmark of the rig interface: the controller streams a 1 kHz setpoint maneuver to the
-//! rig node (both in this process, separate participants) and records everything.
+//! rig node (both in this process, separate participants) and records what the rig publishes.
 //!
 //! ```text
 //! cargo run --release -p robofly --example rig_stream_bench -- <ros2|iceoryx2> <realtime|lockstep> <seconds> [lookahead_s]
@@ -7,19 +7,24 @@
 //! Prints look-ahead underruns, setpoint-to-rig latency percentiles (chunk publication →
 //! arrival at the rig, UNIX wall clock, same host), rig loop jitter percentiles (lateness of
 //! each 1 ms step behind its schedule), and in lock-step mode simulated seconds per wall
-//! second. `ROBOFLY_BENCH_BACKEND=sim` puts the `sim_rig` simulator behind the rig node
+//! second. The controller records what the rig publishes (batched wrench, joint states,
+//! diagnostics) and its own setpoints; the per-sample wrench and `/clock` are not recorded. `ROBOFLY_BENCH_BACKEND=sim` puts the `sim_rig` simulator behind the rig node
 //! (default: the tracking backend, which measures the interface alone). ROS 2 runs re-execute themselves in a private network namespace with only `lo`.
 
-use robofly::controller::{self, LinearMotorMap, SafetyLimits, SineTrajectory, StreamConfig};
+use robofly::controller::{
+    self, Controller, LinearMotorMap, SafetyLimits, Segment, SineTrajectory, StreamConfig,
+};
 use robofly::record::BagWriter;
-use robofly::rig_node::{self, ClockMode, RigNodeConfig, TrackingBackend};
-use robofly::sim_backend::SimRigBackend;
-use robofly::transport::Transport;
+use robofly::rig::sim_backend::SimRigBackend;
+use robofly::rig::{ClockMode, RigNode, RigNodeConfig, TrackingBackend};
+use robofly::topics;
 use robofly::transport::iox::IoxTransport;
 use robofly::transport::ros2::{NetworkConfig, Ros2Transport};
+use robofly::transport::{Subscriber, Transport};
+use robofly::wire::WrenchBatch;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 fn pct(v: &mut [i64], p: f64) -> f64 {
     if v.is_empty() {
@@ -40,6 +45,7 @@ fn run<T: Transport + 'static>(
     let stop = Arc::new(AtomicBool::new(false));
     let stop_rig = stop.clone();
     let mk = make.clone();
+    let (ids_tx, ids_rx) = std::sync::mpsc::channel();
     let rig = std::thread::spawn(move || {
         let mut t = mk("bench_rig");
         let cfg = RigNodeConfig {
@@ -50,16 +56,22 @@ fn run<T: Transport + 'static>(
         if std::env::var("ROBOFLY_BENCH_BACKEND").as_deref() == Ok("sim") {
             let mut sim =
                 SimRigBackend::new(sim_rig::config::RigConfig::default(), 1).expect("sim");
-            rig_node::run_rig(&mut t, &mut sim, &cfg, stop_rig).expect("rig")
+            let node = RigNode::new(&mut t, &mut sim, &cfg).expect("rig");
+            let _ = ids_tx.send(node.writer_ids());
+            node.run(&stop_rig).expect("rig")
         } else {
-            rig_node::run_rig(&mut t, &mut TrackingBackend::default(), &cfg, stop_rig).expect("rig")
+            let mut tracking = TrackingBackend::default();
+            let node = RigNode::new(&mut t, &mut tracking, &cfg).expect("rig");
+            let _ = ids_tx.send(node.writer_ids());
+            node.run(&stop_rig).expect("rig")
         }
     });
+    let rig_ids = ids_rx.recv().expect("the rig node did not start");
     let tmp = std::env::temp_dir().join(format!("robofly_bench_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
     let mut bag = BagWriter::create(&tmp).expect("bag");
+    controller::stream::add_recorded_topics(&mut bag).expect("bag topics");
     let cfg = StreamConfig {
-        duration_s: seconds,
         lookahead_s,
         ..Default::default()
     };
@@ -68,16 +80,50 @@ fn run<T: Transport + 'static>(
         &SineTrajectory::default(),
         SafetyLimits::default(),
         &map,
-        &cfg,
+        cfg.control_rate_hz,
+        seconds,
     )
     .expect("plan");
     let mut t = make("bench_controller");
+    let name = t.name();
+    // Real time: the rig's time is UNIX time on its own step grid; start one second after a
+    // sample it has just published, on that grid. Lock-step: the rig jumps to the start.
+    let mut probe: Box<dyn Subscriber<WrenchBatch>> = t
+        .subscriber(topics::WRENCH_BATCH, topics::batch_qos())
+        .expect("probe");
+    let mut ctl = Controller::new(t, cfg.clone(), format!("bench-{}", std::process::id()))
+        .expect("controller");
+    ctl.expect_rig_writers(rig_ids);
+    ctl.connect().expect("connect");
+    let start_ns = match mode {
+        ClockMode::LockStep => 1_000_000_000,
+        ClockMode::RealTime => {
+            let mut newest = probe
+                .recv_timeout(Duration::from_secs(20))
+                .expect("probe")
+                .expect("no wrench batch from the rig");
+            while let Some(b) = probe.try_recv().expect("probe") {
+                newest = b;
+            }
+            newest.header.stamp.as_nanos() + 1_000_000_000
+        }
+    };
+    drop(probe);
+    let seg = Segment {
+        index: 0,
+        seed: 1,
+        start_ns,
+        reset: true,
+    };
     let wall = Instant::now();
-    let report = controller::stream(&mut t, &plan, &map, &cfg, &mut bag).expect("stream");
-    let wall_s = wall.elapsed().as_secs_f64() - cfg.drain_s;
+    let report = ctl
+        .run_segment(&seg, &plan, &map, &mut bag, &AtomicBool::new(false))
+        .expect("stream");
+    let wall_s = wall.elapsed().as_secs_f64();
     let summary = bag.finish().expect("finish");
     stop.store(true, Ordering::Relaxed);
     let rig = rig.join().expect("rig thread");
+    drop(ctl);
 
     let sent: std::collections::HashMap<i64, i64> = report.chunk_sent.iter().copied().collect();
     let mut lat: Vec<i64> = rig
@@ -89,7 +135,7 @@ fn run<T: Transport + 'static>(
     let bag_bytes = std::fs::metadata(&summary.mcap_path)
         .map(|m| m.len())
         .unwrap_or(0);
-    println!("transport            {}", t.name());
+    println!("transport            {name}");
     println!(
         "rig backend          {}",
         std::env::var("ROBOFLY_BENCH_BACKEND").unwrap_or_else(|_| "tracking".into())
@@ -107,8 +153,7 @@ fn run<T: Transport + 'static>(
     println!("look-ahead underruns {}", rig.underruns);
     println!("refused chunks       {}", rig.refused_chunks);
     println!(
-        "recorded             {} wrench, {} batched wrench, {} joint states, {:.1} MB",
-        report.wrench_samples,
+        "recorded             {} batched wrench, {} joint states, {:.1} MB",
         report.batch_samples,
         report.joint_states,
         bag_bytes as f64 / 1e6
@@ -133,10 +178,17 @@ fn run<T: Transport + 'static>(
             jit.len()
         );
     }
-    println!(
-        "wall                 {wall_s:.3} s → {:.2} simulated s per wall s",
-        (seconds + cfg.lookahead_s + cfg.tail_s) / wall_s
-    );
+    let rig_s = (report.end_ns - report.start_ns) as f64 * 1e-9;
+    if mode == ClockMode::LockStep {
+        println!(
+            "wall                 {wall_s:.3} s → {:.2} simulated s per wall s",
+            rig_s / wall_s
+        );
+    } else {
+        println!(
+            "wall                 {wall_s:.3} s for {rig_s:.3} s of maneuver (after a lead-in of up to 1 s)"
+        );
+    }
     let _ = std::fs::remove_dir_all(&tmp);
 }
 

@@ -1,20 +1,28 @@
-//! Interop with an independent DDS implementation: an Eclipse Cyclone DDS subscriber
-//! (PyPI `cyclonedds`) receives the rig's WrenchStamped and JointState with the right values,
-//! and a Cyclone publisher's joint setpoints are executed by the rig. Runs in a private
-//! network namespace with only `lo` (multicast on, 224.0.0.0/4 routed to lo).
+//! Interop with an independent DDS implementation: an Eclipse Cyclone DDS publisher's joint
+//! setpoints are executed by the rig, and an Eclipse Cyclone DDS subscriber (PyPI
+//! `cyclonedds`) receives the rig's WrenchStamped and JointState with the right values while
+//! the Rust controller streams a maneuver. Runs in a private network namespace with only `lo`
+//! (multicast on, 224.0.0.0/4 routed to lo).
+//!
+//! The Cyclone publisher comes first: a rig that no controller has bound yet (no
+//! `authorized_writer`, no `begin_segment`) executes setpoints from any writer; the
+//! controller's first segment then binds the rig to the controller.
 
+mod rig_support;
 mod ros2_support;
 
-use robofly::controller::{self, LinearMotorMap, SafetyLimits, SineTrajectory, StreamConfig};
+use rig_support::{RigThread, unix_ns};
+use robofly::controller::{
+    self, Controller, LinearMotorMap, SafetyLimits, Segment, SineTrajectory, StreamConfig,
+};
 use robofly::record::BagWriter;
-use robofly::rig_node::{self, ClockMode, RigNodeConfig};
-use robofly::sim_backend::SimRigBackend;
+use robofly::rig::sim_backend::SimRigBackend;
+use robofly::rig::{ClockMode, RigNodeConfig, RigSample};
 use robofly::transport::ros2::{NetworkConfig, Ros2Transport};
 use robofly::wire::JOINT_NAMES;
 use std::collections::BTreeMap;
 use std::process::Command;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 const NET: NetworkConfig = NetworkConfig {
     domain_id: 0,
@@ -28,56 +36,20 @@ fn ros2_cyclone_interop() {
             return;
         };
         let tmp = tempfile::tempdir().unwrap();
-        let stop = Arc::new(AtomicBool::new(false));
-        let stop_rig = stop.clone();
-        let rig = std::thread::spawn(move || {
-            let cfg = RigNodeConfig {
-                mode: ClockMode::RealTime,
-                keep_samples: true,
-                ..Default::default()
-            };
-            let mut t = Ros2Transport::create("rig", NET).unwrap();
-            rig_node::run_rig(
-                &mut t,
-                &mut SimRigBackend::new(sim_rig::config::RigConfig::default(), 7).unwrap(),
-                &cfg,
-                stop_rig,
-            )
-            .unwrap()
-        });
-
-        // Phase 1: Cyclone listens while the Rust controller streams a maneuver.
-        let listen_out = tmp.path().join("listen.json");
-        let mut listener = Command::new(&py)
-            .arg(ros2_support::script("cyclone_interop.py"))
-            .args(["listen", "--seconds", "5", "--out"])
-            .arg(&listen_out)
-            .spawn()
-            .unwrap();
-        let cfg = StreamConfig {
-            duration_s: 2.0,
+        let rig_cfg = RigNodeConfig {
+            mode: ClockMode::RealTime,
+            keep_samples: true,
             ..Default::default()
         };
-        let map = LinearMotorMap::default();
-        let plan = controller::plan(
-            &SineTrajectory::default(),
-            SafetyLimits::default(),
-            &map,
-            &cfg,
-        )
-        .unwrap();
-        let mut bag = BagWriter::create(tmp.path().join("bag")).unwrap();
-        {
-            let mut t = Ros2Transport::create("controller", NET).unwrap();
-            controller::stream(&mut t, &plan, &map, &cfg, &mut bag).unwrap();
-        }
-        bag.finish().unwrap();
-        assert!(
-            listener.wait().unwrap().success(),
-            "Cyclone listener failed"
+        let stop_time_ns = (rig_cfg.stop_time_s * 1e9) as i64;
+        let rig = RigThread::spawn(
+            Ros2Transport::create("rig", NET).unwrap(),
+            SimRigBackend::new(sim_rig::config::RigConfig::default(), 7).unwrap(),
+            rig_cfg,
         );
 
-        // Phase 2: Cyclone publishes setpoints; the rig executes them.
+        // Phase 1: Cyclone publishes setpoints (following the rig's /clock); the rig executes
+        // them.
         let publish_out = tmp.path().join("publish.json");
         let status = Command::new(&py)
             .arg(ros2_support::script("cyclone_interop.py"))
@@ -90,13 +62,58 @@ fn ros2_cyclone_interop() {
             serde_json::from_slice(&std::fs::read(&publish_out).unwrap()).unwrap();
         let sent = sent["setpoints"].as_array().unwrap().clone();
         let last_stamp = sent.last().unwrap()[0].as_i64().unwrap();
-        // Let the rig run past the last Cyclone setpoint (rig time is wall time here).
-        while robofly_now_ns() < last_stamp + 200_000_000 {
+        // Let the rig run past the last Cyclone setpoint and through its smooth stop after
+        // the end of that stream (rig time is wall time here).
+        while unix_ns() < last_stamp + stop_time_ns + 300_000_000 {
             std::thread::sleep(std::time::Duration::from_millis(20));
         }
-        stop.store(true, Ordering::Relaxed);
-        let report = rig.join().unwrap();
-        let samples: BTreeMap<i64, rig_node::RigSample> = report.samples.iter().copied().collect();
+
+        // Phase 2: Cyclone listens while the Rust controller streams a maneuver.
+        let listen_out = tmp.path().join("listen.json");
+        let mut listener = Command::new(&py)
+            .arg(ros2_support::script("cyclone_interop.py"))
+            .args(["listen", "--seconds", "5", "--out"])
+            .arg(&listen_out)
+            .spawn()
+            .unwrap();
+        let cfg = StreamConfig::default();
+        let map = LinearMotorMap::default();
+        let plan = controller::plan(
+            &SineTrajectory::default(),
+            SafetyLimits::default(),
+            &map,
+            cfg.control_rate_hz,
+            2.0,
+        )
+        .unwrap();
+        let mut bag = BagWriter::create(tmp.path().join("bag")).unwrap();
+        controller::stream::add_recorded_topics(&mut bag).unwrap();
+        let stream = {
+            let mut ctl = Controller::new(
+                Ros2Transport::create("controller", NET).unwrap(),
+                cfg,
+                "cyclone-interop".into(),
+            )
+            .unwrap();
+            ctl.expect_rig_writers(rig.ids);
+            ctl.connect().unwrap();
+            let seg = Segment {
+                index: 0,
+                seed: 7,
+                start_ns: (unix_ns() + 500_000_000) / 1_000_000 * 1_000_000,
+                reset: false,
+            };
+            ctl.run_segment(&seg, &plan, &map, &mut bag, &AtomicBool::new(false))
+                .unwrap()
+        };
+        bag.finish().unwrap();
+        assert_eq!(stream.setpoints as usize, plan.len());
+        assert!(
+            listener.wait().unwrap().success(),
+            "Cyclone listener failed"
+        );
+        let report = rig.stop();
+        let samples: BTreeMap<i64, RigSample> = report.samples.iter().copied().collect();
 
         // Cyclone received the rig's wrench and joint states, values equal to the rig's.
         let got: serde_json::Value =
@@ -167,12 +184,8 @@ fn ros2_cyclone_interop() {
         }
         assert_eq!(report.underruns, 0);
         assert_eq!(report.refused_chunks, 0);
+        // Cyclone's chunks came before any controller bound the rig: accepted, not foreign.
+        assert_eq!(report.foreign_chunks, 0);
+        assert_eq!(report.segments, 1);
     });
-}
-
-fn robofly_now_ns() -> i64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .unwrap()
-        .as_nanos() as i64
 }

@@ -1,14 +1,22 @@
 //! The simulated rig node and the controller, as separate DDS participants, run a short
 //! maneuver over ROS 2 (in a private network namespace). The recording holds every setpoint
 //! and every sensor sample of the maneuver without gaps, and its wrench equals the rig's own
-//! output; an independent reader (Python `rosbags`) agrees.
+//! output; an independent reader (Python `rosbags`) agrees. The per-sample wrench topic
+//! (best effort, live only: not recorded) carries the rig's exact values.
 
+mod rig_support;
 mod ros2_support;
 
-use robofly::controller::{self, LinearMotorMap, SafetyLimits, SineTrajectory, StreamConfig};
+use rig_support::{RigThread, read_topic, wait_matched_sub};
+use robofly::controller::{
+    self, Controller, LinearMotorMap, SafetyLimits, Segment, SegmentReport, SineTrajectory,
+    StreamConfig,
+};
 use robofly::record::BagWriter;
-use robofly::rig_node::{self, ClockMode, RigNodeConfig, RigReport};
-use robofly::sim_backend::SimRigBackend;
+use robofly::rig::sim_backend::SimRigBackend;
+use robofly::rig::{ClockMode, RigNodeConfig, RigReport, RigSample};
+use robofly::topics;
+use robofly::transport::Transport;
 use robofly::transport::ros2::{NetworkConfig, Ros2Transport};
 use robofly::wire::*;
 use std::collections::BTreeMap;
@@ -22,84 +30,119 @@ const NET: NetworkConfig = NetworkConfig {
 
 struct Run {
     rig: RigReport,
-    stream: controller::StreamReport,
+    stream: SegmentReport,
     plan_len: usize,
+    /// What arrived on `/robofly/wrench` (live, best effort).
+    singles: Vec<WrenchStamped>,
+    counts: BTreeMap<String, u64>,
     dir: std::path::PathBuf,
     _tmp: tempfile::TempDir,
 }
 
 fn run(mode: ClockMode, duration_s: f64) -> Run {
-    let stop = Arc::new(AtomicBool::new(false));
-    let stop_rig = stop.clone();
-    let rig_cfg = RigNodeConfig {
-        mode,
-        keep_samples: true,
-        ..Default::default()
-    };
-    let rig = std::thread::spawn(move || {
-        let mut t = Ros2Transport::create("rig", NET).unwrap();
-        rig_node::run_rig(
-            &mut t,
-            &mut SimRigBackend::new(sim_rig::config::RigConfig::default(), 7).unwrap(),
-            &rig_cfg,
-            stop_rig,
-        )
-        .unwrap()
-    });
+    let rig = RigThread::spawn(
+        Ros2Transport::create("rig", NET).unwrap(),
+        SimRigBackend::new(sim_rig::config::RigConfig::default(), 7).unwrap(),
+        RigNodeConfig {
+            mode,
+            keep_samples: true,
+            ..Default::default()
+        },
+    );
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("maneuver");
     let mut bag = BagWriter::create(&dir).unwrap();
+    controller::stream::add_recorded_topics(&mut bag).unwrap();
     bag.write_run_info("[maneuver]\nkind = \"sine\"\n", None)
         .unwrap();
-    let cfg = StreamConfig {
-        duration_s,
-        ..Default::default()
-    };
+    let cfg = StreamConfig::default();
     let map = LinearMotorMap::default();
     let plan = controller::plan(
         &SineTrajectory::default(),
         SafetyLimits::default(),
         &map,
-        &cfg,
+        cfg.control_rate_hz,
+        duration_s,
     )
     .unwrap();
     let mut t = Ros2Transport::create("controller", NET).unwrap();
-    let stream = controller::stream(&mut t, &plan, &map, &cfg, &mut bag).unwrap();
-    bag.finish().unwrap();
-    stop.store(true, Ordering::Relaxed);
-    let rig = rig.join().unwrap();
+    // A viewer of the per-sample wrench topic, on the controller's participant.
+    let mut wrench = t
+        .subscriber::<WrenchStamped>(topics::WRENCH, topics::wrench_qos_reader())
+        .unwrap();
+    let mut ctl = Controller::new(t, cfg, "end-to-end".into()).unwrap();
+    ctl.expect_rig_writers(rig.ids);
+    ctl.connect().unwrap();
+    wait_matched_sub(&*wrench, 1, "the /robofly/wrench viewer");
+    let start_ns = match mode {
+        ClockMode::LockStep => 1_000_000_000,
+        // Rig time is UNIX time on the rig's own 1 ms grid: start half a second after a sample
+        // the rig has just published, so that setpoint stamps and rig steps coincide.
+        ClockMode::RealTime => {
+            let mut w = wrench
+                .recv_timeout(rig_support::DISCOVERY)
+                .unwrap()
+                .expect("no wrench from the real-time rig");
+            // The newest one: older samples may wait in the queue.
+            while let Some(newer) = wrench.try_recv().unwrap() {
+                w = newer;
+            }
+            w.header.stamp.as_nanos() + 500_000_000
+        }
+    };
+    let done = Arc::new(AtomicBool::new(false));
+    let viewer = {
+        let done = done.clone();
+        std::thread::spawn(move || {
+            let mut got = Vec::new();
+            while !done.load(Ordering::Relaxed) {
+                if let Some(m) = wrench
+                    .recv_timeout(std::time::Duration::from_millis(5))
+                    .unwrap()
+                {
+                    got.push(m);
+                }
+            }
+            while let Some(m) = wrench.try_recv().unwrap() {
+                got.push(m);
+            }
+            got
+        })
+    };
+    let seg = Segment {
+        index: 0,
+        seed: 7,
+        start_ns,
+        reset: true,
+    };
+    let stream = ctl
+        .run_segment(&seg, &plan, &map, &mut bag, &AtomicBool::new(false))
+        .unwrap();
+    assert!(!ctl.disturbances().any(), "{:?}", ctl.disturbances());
+    let summary = bag.finish().unwrap();
+    let rig = rig.stop();
+    done.store(true, Ordering::Relaxed);
+    let singles = viewer.join().unwrap();
+    drop(ctl);
     Run {
         rig,
         stream,
         plan_len: plan.len(),
+        singles,
+        counts: summary.message_counts,
         dir,
         _tmp: tmp,
     }
-}
-
-/// Decode every message of `topic` in the bag.
-fn read<M: RosMessage>(dir: &std::path::Path, topic: &str) -> Vec<M> {
-    let path = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .find(|p| p.extension().is_some_and(|e| e == "mcap"))
-        .unwrap();
-    let bytes = std::fs::read(path).unwrap();
-    mcap::MessageStream::new(&bytes)
-        .unwrap()
-        .map(|m| m.unwrap())
-        .filter(|m| m.channel.topic == topic)
-        .map(|m| decode::<M>(&m.data).unwrap())
-        .collect()
 }
 
 fn check(r: &Run) {
     let dt = 1_000_000i64;
     let start = r.stream.start_ns;
     let end = start + (r.plan_len as i64 - 1) * dt;
+    assert_eq!(r.stream.end_ns, end);
 
     // Every setpoint, once, on the 1 kHz grid, in order.
-    let chunks: Vec<JointTrajectory> = read(&r.dir, robofly::topics::JOINT_SETPOINTS);
+    let chunks: Vec<JointTrajectory> = read_topic(&r.dir, topics::JOINT_SETPOINTS);
     let stamps: Vec<i64> = chunks
         .iter()
         .flat_map(|c| {
@@ -116,7 +159,7 @@ fn check(r: &Run) {
             .enumerate()
             .all(|(k, s)| *s == start + k as i64 * dt)
     );
-    let acts: Vec<ActuatorTrajectory> = read(&r.dir, robofly::topics::ACTUATOR_SETPOINTS);
+    let acts: Vec<ActuatorTrajectory> = read_topic(&r.dir, topics::ACTUATOR_SETPOINTS);
     assert_eq!(
         acts.iter().map(|a| a.points.len()).sum::<usize>(),
         r.plan_len
@@ -125,12 +168,13 @@ fn check(r: &Run) {
     // The rig executed all of them, with no underrun.
     assert_eq!(r.rig.underruns, 0, "look-ahead underruns");
     assert_eq!(r.rig.refused_chunks, 0);
+    assert_eq!(r.rig.foreign_chunks, 0);
     assert!(r.rig.executed_setpoints >= r.plan_len as u64 - 1);
 
     // Every sensor sample of the maneuver is in the recording (batched topic, reliable),
     // without gaps, equal to the rig's own output.
-    let rig_samples: BTreeMap<i64, rig_node::RigSample> = r.rig.samples.iter().copied().collect();
-    let batches: Vec<WrenchBatch> = read(&r.dir, robofly::topics::WRENCH_BATCH);
+    let rig_samples: BTreeMap<i64, RigSample> = r.rig.samples.iter().copied().collect();
+    let batches: Vec<WrenchBatch> = read_topic(&r.dir, topics::WRENCH_BATCH);
     let mut recorded = BTreeMap::new();
     let mut last_index: Option<u64> = None;
     for b in &batches {
@@ -139,7 +183,10 @@ fn check(r: &Run) {
         }
         for k in 0..b.force.len() {
             let ns = b.header.stamp.as_nanos() + k as i64 * b.sample_period_ns as i64;
-            recorded.insert(ns, (b.force[k], b.torque[k]));
+            assert!(
+                recorded.insert(ns, (b.force[k], b.torque[k])).is_none(),
+                "sample at {ns} ns recorded twice"
+            );
         }
         last_index = Some(b.first_index + b.force.len() as u64 - 1);
     }
@@ -161,17 +208,24 @@ fn check(r: &Run) {
     for (k, s) in stamps.iter().zip(&plan_pos) {
         assert_eq!(rig_samples[k].commanded[0], *s);
     }
-    // The per-sample topic (sensor-data QoS, best effort): whatever arrived is exact.
-    let singles: Vec<WrenchStamped> = read(&r.dir, robofly::topics::WRENCH);
-    assert!(!singles.is_empty());
-    for w in &singles {
-        let s = rig_samples[&w.header.stamp.as_nanos()];
-        assert_eq!(w.wrench.force.y, s.force[1]);
+    // The per-sample topic (sensor-data QoS, best effort) is live only: not in the
+    // recording, and whatever arrived at a viewer is exact.
+    assert_eq!(r.counts.get(topics::WRENCH).copied().unwrap_or(0), 0);
+    assert_eq!(r.counts.get(topics::CLOCK).copied().unwrap_or(0), 0);
+    assert!(!r.singles.is_empty(), "no /robofly/wrench sample arrived");
+    for w in &r.singles {
+        let ns = w.header.stamp.as_nanos();
+        let s = rig_samples
+            .get(&ns)
+            .unwrap_or_else(|| panic!("/robofly/wrench at {ns} ns is no rig sample"));
+        let v = &w.wrench;
+        assert_eq!([v.force.x, v.force.y, v.force.z], s.force, "at {ns}");
+        assert_eq!([v.torque.x, v.torque.y, v.torque.z], s.torque, "at {ns}");
         assert_eq!(w.header.frame_id, "ft_sensor");
     }
     // Joint states and diagnostics were recorded too.
-    assert!(!read::<JointState>(&r.dir, robofly::topics::JOINT_STATES).is_empty());
-    assert!(!read::<DiagnosticArray>(&r.dir, robofly::topics::DIAGNOSTICS).is_empty());
+    assert!(!read_topic::<JointState>(&r.dir, topics::JOINT_STATES).is_empty());
+    assert!(!read_topic::<DiagnosticArray>(&r.dir, topics::DIAGNOSTICS).is_empty());
 
     // An independent reader sees the same setpoints and samples.
     if let Some(py) = ros2_support::python(&["rosbags", "mcap", "mcap_ros2"]) {

@@ -3,7 +3,7 @@
 
 mod ros2_support;
 
-use robofly::record::BagWriter;
+use robofly::record::{BagWriter, RecordError};
 use robofly::topics;
 use robofly::wire::*;
 use std::process::Command;
@@ -23,7 +23,17 @@ fn ros2_recording_is_read_by_rosbags_and_mcap() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("run_0001");
     let mut bag = BagWriter::create(&dir).unwrap();
-    robofly::controller::add_recorded_topics(&mut bag).unwrap();
+    robofly::controller::stream::add_recorded_topics(&mut bag).unwrap();
+    // The controller records neither the per-sample wrench nor /clock; a recorder that wants
+    // them adds them itself.
+    assert!(matches!(
+        bag.write(topics::WRENCH, 0, &WrenchStamped::default()),
+        Err(RecordError::UnknownTopic(_))
+    ));
+    bag.add_topic::<WrenchStamped>(topics::WRENCH, &topics::wrench_qos().rosbag2_yaml())
+        .unwrap();
+    bag.add_topic::<Clock>(topics::CLOCK, &topics::clock_qos().rosbag2_yaml())
+        .unwrap();
     let t0 = 1_700_000_000_000_000_000i64;
     let mut expected = Vec::new();
     for i in 0..200i64 {

@@ -5,7 +5,10 @@
 //! scaled back to the fly, must reproduce the quasi-steady prediction on the maneuver's axis;
 //! the only difference left is the robot wing's planform (r̂₂² 0.35 against the fly's 0.40).
 
-use robofly::sweep::{SweepConfig, run};
+use robofly::sweep::{SweepConfig, SweepPlan, SweepRun};
+use robofly::transport::ros2::NetworkConfig;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
 #[test]
 fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
@@ -33,9 +36,20 @@ fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
             let loaded = SweepConfig::load(&sweep_file).expect("load");
             assert_eq!(loaded, cfg);
             let out = tmp.path().join("out");
-            let o = run(&loaded, &sweep_file, &out).expect("sweep");
+            let plan = SweepPlan::load(&sweep_file).expect("sweep plan");
+            assert_eq!(plan.cfg, cfg);
+            let mut run = SweepRun::create(plan, &out).expect("sweep run folder");
+            let ex = run.execute(
+                NetworkConfig::from_env().expect("network config"),
+                &Arc::new(AtomicBool::new(false)),
+            );
+            let o = run.finish(ex).expect("sweep");
 
+            assert_eq!(o.error, None);
+            assert!(!o.interrupted);
             assert_eq!(o.underruns, 0);
+            assert!(!o.disturbances.any(), "{:?}", o.disturbances);
+            assert!(o.is_clean());
             assert_eq!(o.results.len(), 3, "global + 2 maneuvers");
             // Forces differ by the planforms only; moments also by the joint spacing relative
             // to the wing length (fly: 1.0 mm on a 3.0 mm wing, robot: 0.11 m on 0.23 m).

@@ -2,8 +2,8 @@
 //! The ROS 2 run happens in a private network namespace with only `lo`.
 
 use robofly::transport::{
-    Qos, Transport, TransportError, iox::IoxTransport, memory::MemoryBus, memory::MemoryTransport,
-    ros2::NetworkConfig, ros2::Ros2Transport, wait_for_subscribers,
+    Publisher, Qos, Subscriber, Transport, TransportError, iox::IoxTransport, memory::MemoryBus,
+    memory::MemoryTransport, ros2::NetworkConfig, ros2::Ros2Transport,
 };
 use robofly::wire::*;
 use std::time::Duration;
@@ -75,6 +75,18 @@ impl IntoRos for Duration {
     }
 }
 
+/// Wait until `ok()` holds, at most [`DISCOVERY`].
+fn eventually(ok: impl Fn() -> bool) -> bool {
+    let deadline = std::time::Instant::now() + DISCOVERY;
+    while !ok() {
+        if std::time::Instant::now() >= deadline {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    true
+}
+
 fn roundtrip<T: Transport, M: RosMessage + PartialEq + std::fmt::Debug>(
     a: &mut T,
     b: &mut T,
@@ -84,21 +96,71 @@ fn roundtrip<T: Transport, M: RosMessage + PartialEq + std::fmt::Debug>(
     let mut sub = b.subscriber::<M>(topic, Qos::reliable(10)).unwrap();
     let mut publ = a.publisher::<M>(topic, Qos::reliable(10)).unwrap();
     assert!(
-        wait_for_subscribers(a, topic, 1, DISCOVERY),
-        "{}: no subscriber on {topic}",
+        eventually(|| publ.matched() >= 1 && sub.matched() >= 1),
+        "{}: writer and reader of {topic} not matched",
         a.name()
     );
-    // A matched DDS reader may still miss the very first sample while the writer's
-    // discovery of it completes; republish until one arrives (bounded).
-    let mut got = None;
-    for _ in 0..50 {
-        publ.publish(&msg).unwrap();
-        if let Some(m) = sub.recv_timeout(Duration::from_millis(200)).unwrap() {
-            got = Some(m);
-            break;
-        }
+    // Matched at the writer: the first sample reaches the reader (no republishing needed).
+    publ.publish(&msg).unwrap();
+    let got = sub.recv_timeout_from(DISCOVERY).unwrap();
+    assert_eq!(
+        got.as_ref().map(|(m, _)| m),
+        Some(&msg),
+        "{}: {topic}",
+        a.name()
+    );
+    // The reader names the writer that sent it.
+    assert_eq!(
+        got.unwrap().1,
+        publ.id(),
+        "{}: writer id on {topic}",
+        a.name()
+    );
+}
+
+/// Two writers on one topic have distinct identities, and a reader tells their messages
+/// apart by them.
+fn writer_identities<T: Transport>(a: &mut T, b: &mut T, topic: &str) {
+    let mut sub: Box<dyn Subscriber<Clock>> = b.subscriber(topic, Qos::reliable(100)).unwrap();
+    let mut p1: Box<dyn Publisher<Clock>> = a.publisher(topic, Qos::reliable(100)).unwrap();
+    let mut p2: Box<dyn Publisher<Clock>> = a.publisher(topic, Qos::reliable(100)).unwrap();
+    assert_ne!(p1.id(), p2.id(), "{}: two writers, one id", a.name());
+    assert!(
+        eventually(|| p1.matched() >= 1 && p2.matched() >= 1 && sub.matched() >= 2),
+        "{}: writers of {topic} not matched",
+        a.name()
+    );
+    for k in 0..10 {
+        p1.publish(&Clock {
+            clock: Time::from_nanos(k),
+        })
+        .unwrap();
+        p2.publish(&Clock {
+            clock: Time::from_nanos(1000 + k),
+        })
+        .unwrap();
     }
-    assert_eq!(got.as_ref(), Some(&msg), "{}: {topic}", a.name());
+    let mut by_writer: std::collections::BTreeMap<_, Vec<i64>> = Default::default();
+    for _ in 0..20 {
+        let (m, w) = sub
+            .recv_timeout_from(DISCOVERY)
+            .unwrap()
+            .unwrap_or_else(|| panic!("{}: identities: message missing", a.name()));
+        by_writer.entry(w).or_default().push(m.clock.as_nanos());
+    }
+    assert_eq!(by_writer.len(), 2, "{}", a.name());
+    assert_eq!(
+        by_writer[&p1.id()],
+        (0..10).collect::<Vec<_>>(),
+        "{}",
+        a.name()
+    );
+    assert_eq!(
+        by_writer[&p2.id()],
+        (1000..1010).collect::<Vec<_>>(),
+        "{}",
+        a.name()
+    );
 }
 
 /// The suite. `pair` makes two participants that can see each other; `prefix` keeps topic
@@ -172,6 +234,8 @@ fn conformance<T: Transport>(mut pair: impl FnMut() -> (T, T), prefix: &str) {
         },
     );
 
+    writer_identities(&mut a, &mut b, &t("identities"));
+
     // 2. Reliable stream: every sample, in order, to each of two subscribers.
     let topic = t("stream");
     let mut s1 = b
@@ -183,27 +247,12 @@ fn conformance<T: Transport>(mut pair: impl FnMut() -> (T, T), prefix: &str) {
     let mut p = a
         .publisher::<WrenchStamped>(&topic, Qos::reliable(1000))
         .unwrap();
+    // Both readers matched at the writer before the first sample: none may be missed.
     assert!(
-        wait_for_subscribers(&a, &topic, 2, DISCOVERY),
+        eventually(|| p.matched() >= 2 && s1.matched() >= 1 && s2.matched() >= 1),
         "{}: two subscribers",
         a.name()
     );
-    // Prime: make sure both readers are matched at the writer before counting.
-    let mut primed = [false, false];
-    for _ in 0..100 {
-        p.publish(&wrench(u32::MAX)).unwrap();
-        std::thread::sleep(Duration::from_millis(20));
-        while let Some(m) = s1.try_recv().unwrap() {
-            primed[0] |= m.header.stamp.nanosec == u32::MAX;
-        }
-        while let Some(m) = s2.try_recv().unwrap() {
-            primed[1] |= m.header.stamp.nanosec == u32::MAX;
-        }
-        if primed == [true, true] {
-            break;
-        }
-    }
-    assert_eq!(primed, [true, true], "{}: readers never matched", a.name());
     const N: u32 = 500;
     for i in 0..N {
         p.publish(&wrench(i)).unwrap();
@@ -216,7 +265,6 @@ fn conformance<T: Transport>(mut pair: impl FnMut() -> (T, T), prefix: &str) {
         let mut got = Vec::new();
         while got.len() < N as usize {
             match s.recv_timeout(Duration::from_secs(5)).unwrap() {
-                Some(m) if m.header.stamp.nanosec == u32::MAX => continue,
                 Some(m) => got.push(m.header.stamp.nanosec),
                 None => break,
             }
@@ -258,6 +306,11 @@ fn conformance<T: Transport>(mut pair: impl FnMut() -> (T, T), prefix: &str) {
         }
         n
     });
+    assert!(
+        client.wait_ready(DISCOVERY),
+        "{}: service client never matched",
+        a.name()
+    );
     let mut first = None;
     for _ in 0..30 {
         match client.call(TriggerRequest::default(), Duration::from_millis(500)) {

@@ -1,81 +1,117 @@
 //! Rig node and controller over the in-memory and iceoryx2 transports, lock-step: the same
-//! maneuver as the ROS 2 end-to-end test, deterministic; and a look-ahead underrun: the rig
-//! reports the fault and brings the wings to rest smoothly instead of freezing mid-stroke.
+//! maneuver as the ROS 2 end-to-end test, deterministic; and a fault when the setpoints stop
+//! without an end of stream (a look-ahead underrun in real time, a silent controller in
+//! lock-step): the rig reports the fault and brings the wings to rest smoothly instead of
+//! freezing mid-stroke.
 
+mod rig_support;
+
+use rig_support::{RigThread, unix_ns, wait_matched_pub};
 use robofly::controller::{
-    self, JOINTS, LinearMotorMap, SafetyLimits, SineTrajectory, StreamConfig,
+    self, Controller, JOINTS, JointTrajectorySource, LinearMotorMap, SafetyLimits, Segment,
+    SegmentReport, SineTrajectory, StreamConfig,
 };
 use robofly::record::BagWriter;
-use robofly::rig_node::{self, ClockMode, RigNodeConfig, RigReport};
-use robofly::sim_backend::SimRigBackend;
+use robofly::rig::sim_backend::SimRigBackend;
+use robofly::rig::{ClockMode, RigNodeConfig, RigReport};
 use robofly::topics;
 use robofly::transport::iox::IoxTransport;
 use robofly::transport::memory::{MemoryBus, MemoryTransport};
 use robofly::transport::{Publisher, Qos, Subscriber, Transport};
 use robofly::wire::*;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 fn sim() -> SimRigBackend {
     SimRigBackend::new(sim_rig::config::RigConfig::default(), 11).unwrap()
 }
 
-fn maneuver<T: Transport + Send + 'static>(
-    mut rig_t: T,
-    mut ctl_t: T,
-) -> (RigReport, controller::StreamReport, usize) {
-    let stop = Arc::new(AtomicBool::new(false));
-    let stop_rig = stop.clone();
-    let rig = std::thread::spawn(move || {
-        let cfg = RigNodeConfig {
+const START_NS: i64 = 1_000_000_000;
+const DT_NS: i64 = 1_000_000;
+
+fn maneuver<T: Transport + 'static>(
+    rig_t: T,
+    ctl_t: T,
+) -> (RigReport, SegmentReport, Vec<controller::PlannedPoint>) {
+    let rig = RigThread::spawn(
+        rig_t,
+        sim(),
+        RigNodeConfig {
             mode: ClockMode::LockStep,
             keep_samples: true,
             ..Default::default()
-        };
-        rig_node::run_rig(&mut rig_t, &mut sim(), &cfg, stop_rig).unwrap()
-    });
+        },
+    );
     let tmp = tempfile::tempdir().unwrap();
     let mut bag = BagWriter::create(tmp.path().join("bag")).unwrap();
-    let cfg = StreamConfig {
-        duration_s: 1.0,
-        ..Default::default()
-    };
+    controller::stream::add_recorded_topics(&mut bag).unwrap();
+    let cfg = StreamConfig::default();
     let map = LinearMotorMap::default();
     let plan = controller::plan(
         &SineTrajectory::default(),
         SafetyLimits::default(),
         &map,
-        &cfg,
+        cfg.control_rate_hz,
+        1.0,
     )
     .unwrap();
-    let report = controller::stream(&mut ctl_t, &plan, &map, &cfg, &mut bag).unwrap();
+    let mut ctl = Controller::new(ctl_t, cfg, "lockstep-test".into()).unwrap();
+    ctl.expect_rig_writers(rig.ids);
+    ctl.connect().unwrap();
+    let seg = Segment {
+        index: 0,
+        seed: 11,
+        start_ns: START_NS,
+        reset: true,
+    };
+    let report = ctl
+        .run_segment(&seg, &plan, &map, &mut bag, &AtomicBool::new(false))
+        .unwrap();
     let summary = bag.finish().unwrap();
-    stop.store(true, Ordering::Relaxed);
-    let rig = rig.join().unwrap();
-    // Every setpoint recorded and executed, no underrun.
+    let rig = rig.stop();
+    drop(ctl);
+    // Every setpoint sent and recorded and executed, no underrun.
     assert_eq!(report.setpoints as usize, plan.len());
-    assert_eq!(rig.underruns, 0);
-    assert!(rig.executed_setpoints as usize >= plan.len() - 1);
-    // Every batched sensor sample of the maneuver reached the recording.
-    let (start, end) = (
-        report.start_ns,
-        report.start_ns + (plan.len() as i64 - 1) * 1_000_000,
+    assert_eq!(
+        (report.start_ns, report.end_ns),
+        (START_NS, START_NS + (plan.len() as i64 - 1) * DT_NS)
     );
+    assert_eq!(rig.underruns, 0);
+    assert_eq!(rig.refused_chunks, 0);
+    assert!(rig.executed_setpoints as usize >= plan.len() - 1);
+    // Every batched sensor sample of the maneuver reached the recording; in lock-step the rig
+    // steps only within the segment.
+    let (start, end) = (report.start_ns, report.end_ns);
     let in_window = rig
         .samples
         .iter()
         .filter(|(t, _)| (start..=end).contains(t))
         .count();
     assert_eq!(in_window, plan.len());
+    assert_eq!(rig.samples.len(), plan.len());
     assert!(report.batch_samples as usize >= in_window);
+    // The recording holds exactly the rig's samples, bit for bit.
+    let recorded: Vec<(i64, [f64; 6])> = rig_support::recorded_samples(&summary.dir)
+        .iter()
+        .map(|s| (s.ns, s.values()))
+        .collect();
+    let produced: Vec<(i64, [f64; 6])> = rig
+        .samples
+        .iter()
+        .map(|(t, s)| {
+            let (f, q) = (s.force, s.torque);
+            (*t, [f[0], f[1], f[2], q[0], q[1], q[2]])
+        })
+        .collect();
+    assert_eq!(recorded, produced);
     assert!(summary.message_counts[topics::JOINT_SETPOINTS] > 0);
-    (rig, report, plan.len())
+    (rig, report, plan)
 }
 
 #[test]
 fn transport_rig_lockstep_memory() {
     let bus = MemoryBus::new();
-    let (rig, _, n) = maneuver(MemoryTransport::on(&bus), MemoryTransport::on(&bus));
+    let (rig, report, plan) = maneuver(MemoryTransport::on(&bus), MemoryTransport::on(&bus));
+    let n = plan.len();
     // The commanded joints followed the plan exactly at each step of the maneuver.
     assert!(
         rig.samples
@@ -84,21 +120,27 @@ fn transport_rig_lockstep_memory() {
             .count()
             >= n
     );
+    for (k, (sp, _, _)) in plan.iter().enumerate() {
+        let (t, s) = rig.samples[k];
+        assert_eq!(t, report.start_ns + k as i64 * DT_NS);
+        assert_eq!(s.commanded, sp.position, "setpoint {k}");
+    }
 }
 
 #[test]
 fn transport_rig_lockstep_iceoryx2() {
-    let (rig, _, n) = maneuver(
+    let (rig, _, plan) = maneuver(
         IoxTransport::create("ls_rig").unwrap(),
         IoxTransport::create("ls_controller").unwrap(),
     );
-    assert!(rig.executed_setpoints as usize >= n - 1);
+    assert!(rig.executed_setpoints as usize >= plan.len() - 1);
 }
 
-#[test]
-fn transport_rig_underrun_is_a_fault_and_stops_smoothly() {
+/// 0.3 s of a sine that starts in the park pose, ends mid-stroke, and then nothing: no end of
+/// stream. Real time: a look-ahead underrun; lock-step: the controller falls silent.
+fn fault_stops_smoothly(mode: ClockMode) {
     let bus = MemoryBus::new();
-    let mut rig_t = MemoryTransport::on(&bus);
+    let rig_t = MemoryTransport::on(&bus);
     let mut ctl = MemoryTransport::on(&bus);
     let mut sp_pub: Box<dyn Publisher<JointTrajectory>> = ctl
         .publisher(topics::JOINT_SETPOINTS, topics::setpoint_qos())
@@ -106,24 +148,35 @@ fn transport_rig_underrun_is_a_fault_and_stops_smoothly() {
     let mut diag: Box<dyn Subscriber<DiagnosticArray>> = ctl
         .subscriber(topics::DIAGNOSTICS, Qos::reliable(1000))
         .unwrap();
+    let lockstep = mode == ClockMode::LockStep;
     let cfg = RigNodeConfig {
-        mode: ClockMode::LockStep,
+        mode,
         keep_samples: true,
         publish_clock: false,
-        lockstep_stall_s: 0.2,
+        controller_silence_s: 0.2,
         stop_time_s: 1.0,
         diagnostics_period_s: 0.05,
-        max_time_s: Some(1.25),
+        max_time_s: lockstep.then_some(1.25),
         ..Default::default()
     };
-    let stop = Arc::new(AtomicBool::new(false));
-    // Setpoints for 0.3 s of a sine, in mid-stroke at the end, then nothing: no end marker.
-    let src = SineTrajectory::default();
-    use controller::JointTrajectorySource;
+    let park = cfg.park_pose;
+    // In phase 0 the sine starts in the park pose (its offsets), so nothing jumps when the
+    // stream begins.
+    let src = SineTrajectory {
+        phase: [0.0; JOINTS],
+        ..SineTrajectory::default()
+    };
+    let points = 300i64;
+    let rig = RigThread::spawn(rig_t, sim(), cfg);
+    wait_matched_pub(&*sp_pub, 1, "the setpoint publisher");
+    let start = if lockstep { 0 } else { unix_ns() + 200_000_000 };
     let jt = JointTrajectory {
-        header: Header::default(),
+        header: Header {
+            stamp: Time::from_nanos(start),
+            frame_id: String::new(),
+        },
         joint_names: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
-        points: (0..=300)
+        points: (0..=points)
             .map(|k| {
                 let sp = src.sample(k as f64 * 1e-3);
                 JointTrajectoryPoint {
@@ -131,25 +184,24 @@ fn transport_rig_underrun_is_a_fault_and_stops_smoothly() {
                     velocities: sp.velocity.to_vec(),
                     accelerations: sp.acceleration.to_vec(),
                     effort: vec![],
-                    time_from_start: Duration::from_nanos(k * 1_000_000),
+                    time_from_start: Duration::from_nanos(k * DT_NS),
                 }
             })
             .collect(),
     };
-    let rig =
-        std::thread::spawn(move || rig_node::run_rig(&mut rig_t, &mut sim(), &cfg, stop).unwrap());
-    assert!(robofly::transport::wait_for_subscribers(
-        &ctl,
-        topics::JOINT_SETPOINTS,
-        1,
-        std::time::Duration::from_secs(30)
-    ));
     sp_pub.publish(&jt).unwrap();
-    let report = rig.join().unwrap();
-    assert_eq!(
-        report.underruns, 1,
-        "the empty buffer is one reported fault"
-    );
+    let last_point = start + points * DT_NS;
+    let report = if lockstep {
+        rig.join()
+    } else {
+        // The stream, the underrun and the 1 s stop, then some rest.
+        while unix_ns() < last_point + 1_400_000_000 {
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        rig.stop()
+    };
+    assert_eq!(report.underruns, 1, "the missing setpoints are one fault");
+    assert_eq!(report.refused_chunks, 0);
 
     // Diagnostics said so.
     let mut saw_error = false;
@@ -157,38 +209,78 @@ fn transport_rig_underrun_is_a_fault_and_stops_smoothly() {
         let s = &d.status[0];
         if s.level == DiagnosticStatus::ERROR {
             saw_error = true;
-            assert!(s.message.contains("underrun"), "{}", s.message);
+            let why = if lockstep {
+                "controller silent"
+            } else {
+                "look-ahead underrun"
+            };
             assert!(
+                s.message.contains("1 fault(s)") && s.message.contains(why),
+                "{}",
+                s.message
+            );
+            let kv = |k: &str| {
                 s.values
                     .iter()
-                    .any(|kv| kv.key == "underruns" && kv.value == "1")
-            );
+                    .find(|kv| kv.key == k)
+                    .unwrap()
+                    .value
+                    .clone()
+            };
+            assert_eq!(kv("underruns"), "1");
+            assert_eq!(kv("fault_latched"), "true");
         }
     }
-    assert!(saw_error, "no ERROR diagnostics after the underrun");
+    assert!(saw_error, "no ERROR diagnostics after the fault");
 
-    // The commanded motion after the underrun: continuous (no jump, no freeze), rate
-    // decaying to rest at the park pose.
+    // The commanded motion after the fault: continuous (no jump, no freeze), rate decaying to
+    // rest at the park pose.
     let cmd: Vec<[f64; JOINTS]> = report.samples.iter().map(|(_, s)| s.commanded).collect();
     let max_step = cmd
         .windows(2)
         .flat_map(|w| (0..JOINTS).map(move |j| (w[1][j] - w[0][j]).abs()))
         .fold(0.0, f64::max);
-    // The fastest joint of the sine moves ≈ 1.1 mrad per 1 ms step; the stop blend is slower.
+    // The fastest joint of the sine moves ≈ 1.7 mrad per 1 ms step; the stop blend is slower.
     assert!(
         max_step < 2e-3,
         "largest step-to-step change {max_step} rad"
     );
-    let under_at = 301; // first step without a setpoint
-    let at_underrun = cmd[under_at];
+    // The first step without a setpoint.
+    let under_at = report
+        .samples
+        .iter()
+        .position(|(t, _)| *t > last_point)
+        .expect("the rig stepped past the last setpoint");
+    assert!(under_at >= 2);
+    if lockstep {
+        assert_eq!(report.samples[under_at].0, last_point + DT_NS);
+        assert_eq!(under_at, points as usize, "steps 1 ms … 300 ms tracked");
+    }
+    let at_fault = cmd[under_at];
+    // The wings were mid-stroke, moving, when the setpoints ran out.
+    assert!(
+        (at_fault[0] - park[0]).abs() > 0.3,
+        "stroke {} rad at the fault",
+        at_fault[0]
+    );
+    assert!((cmd[under_at - 1][0] - cmd[under_at - 2][0]).abs() > 5e-4);
     let last = *cmd.last().unwrap();
-    let park = RigNodeConfig::default().park_pose;
     for j in 0..JOINTS {
-        let before = (at_underrun[j] - park[j]).abs();
+        let before = (at_fault[j] - park[j]).abs();
         let after = (last[j] - park[j]).abs();
         assert!(
             after <= 0.05 * before.max(1e-6) + 1e-3,
             "joint {j} did not come to rest: {after} rad from park"
         );
     }
+}
+
+#[test]
+fn transport_rig_silent_controller_in_lockstep_is_a_fault_and_stops_smoothly() {
+    fault_stops_smoothly(ClockMode::LockStep);
+}
+
+#[test]
+fn transport_rig_underrun_in_real_time_is_a_fault_and_stops_smoothly() {
+    fault_stops_smoothly(ClockMode::RealTime);
 }
