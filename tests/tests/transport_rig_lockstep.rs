@@ -284,3 +284,101 @@ fn transport_rig_silent_controller_in_lockstep_is_a_fault_and_stops_smoothly() {
 fn transport_rig_underrun_in_real_time_is_a_fault_and_stops_smoothly() {
     fault_stops_smoothly(ClockMode::RealTime);
 }
+
+/// Known rig bug (real time): setpoint chunks that arrive while the rig is in its smooth stop
+/// (after an end of stream, or park) are merged into the buffer but never start tracking;
+/// when the stop ends the rig idles until a further chunk arrives and then jumps into the
+/// middle of the stream. Here a second segment begins 0.3 s after the first ended (inside
+/// the 1 s stop): ≈ 700 of its 1001 setpoints are not executed, the rig then jumps by
+/// ≈ 0.37 rad in one 1 ms step, and `run_segment` still reports success. Required: every
+/// setpoint of a segment that streamed without error is executed as planned, and the
+/// commanded motion never jumps.
+#[test]
+#[ignore = "rig bug: a real-time segment begun during the rig's smooth stop is not executed, then jumped into"]
+fn transport_rig_real_time_segment_begun_during_the_stop_is_executed_or_refused() {
+    let bus = MemoryBus::new();
+    let rig = RigThread::spawn(
+        MemoryTransport::on(&bus),
+        robofly::rig::TrackingBackend::default(),
+        RigNodeConfig {
+            mode: ClockMode::RealTime,
+            keep_samples: true,
+            ..Default::default()
+        },
+    );
+    let mut t = MemoryTransport::on(&bus);
+    let mut probe: Box<dyn Subscriber<WrenchBatch>> = t
+        .subscriber(topics::WRENCH_BATCH, Qos::reliable(100_000))
+        .unwrap();
+    let mut ctl = Controller::new(t, StreamConfig::default(), "during-stop".into()).unwrap();
+    ctl.expect_rig_writers(rig.ids);
+    ctl.connect().unwrap();
+    // One period of park + a·(1 − cos ωt) on the strokes: from the park pose back to it.
+    let mut offset = RigNodeConfig::default().park_pose;
+    offset[0] += 0.3;
+    offset[3] += 0.3;
+    let src = SineTrajectory {
+        offset,
+        amplitude: [0.3, 0.0, 0.0, 0.3, 0.0, 0.0],
+        frequency_hz: 1.0,
+        phase: [-std::f64::consts::FRAC_PI_2; JOINTS],
+    };
+    let map = LinearMotorMap::default();
+    let plan = controller::plan(&src, SafetyLimits::default(), &map, 1000.0, 1.0).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let mut bag = BagWriter::create(tmp.path().join("bag")).unwrap();
+    controller::stream::add_recorded_topics(&mut bag).unwrap();
+    let mut results = Vec::new();
+    for index in 0..2u32 {
+        // 0.3 s after the rig's newest sample, on its step grid.
+        let mut newest = probe
+            .recv_timeout(rig_support::DISCOVERY)
+            .unwrap()
+            .expect("no wrench batch");
+        while let Some(b) = probe.try_recv().unwrap() {
+            newest = b;
+        }
+        let last = newest.header.stamp.as_nanos()
+            + (newest.force.len() as i64 - 1) * i64::from(newest.sample_period_ns);
+        let seg = Segment {
+            index,
+            seed: 1,
+            start_ns: last + 300_000_000,
+            reset: false,
+        };
+        results.push(ctl.run_segment(&seg, &plan, &map, &mut bag, &AtomicBool::new(false)));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(100));
+    let report = rig.stop();
+    let commanded: std::collections::BTreeMap<i64, [f64; JOINTS]> = report
+        .samples
+        .iter()
+        .map(|(t, s)| (*t, s.commanded))
+        .collect();
+    for (index, r) in results.iter().enumerate() {
+        let Ok(seg) = r else { continue };
+        let missed = plan
+            .iter()
+            .enumerate()
+            .filter(|(k, (p, _, _))| {
+                commanded.get(&(seg.start_ns + *k as i64 * DT_NS)) != Some(&p.position)
+            })
+            .count();
+        assert_eq!(
+            missed,
+            0,
+            "segment {index} streamed without error, but {missed} of {} setpoints were not executed",
+            plan.len()
+        );
+    }
+    let max_step = commanded
+        .values()
+        .collect::<Vec<_>>()
+        .windows(2)
+        .flat_map(|w| (0..JOINTS).map(move |j| (w[1][j] - w[0][j]).abs()))
+        .fold(0.0, f64::max);
+    assert!(
+        max_step < 0.02,
+        "the commanded motion jumped by {max_step} rad in one step"
+    );
+}
