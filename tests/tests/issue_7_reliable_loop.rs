@@ -115,7 +115,8 @@ struct Run {
     segments: Vec<(Segment, SegmentReport)>,
 }
 
-fn stream_three_segments<T: Transport + 'static>(rig_t: T, ctl_t: T) -> Run {
+/// Stream the three segments in `order` (indices into [`three_segments`]).
+fn stream_three_segments<T: Transport + 'static>(rig_t: T, ctl_t: T, order: [usize; 3]) -> Run {
     let rig = RigThread::spawn(
         rig_t,
         SimRigBackend::new(rig_config(), RIG_SEED).unwrap(),
@@ -131,7 +132,8 @@ fn stream_three_segments<T: Transport + 'static>(rig_t: T, ctl_t: T) -> Run {
     let map = motor_map();
     let stop = AtomicBool::new(false);
     let mut segments = Vec::new();
-    for (seg, src) in three_segments() {
+    let all = three_segments();
+    for (seg, src) in order.map(|i| all[i]) {
         let p = plan(&src, 1.0);
         let rep = ctl.run_segment(&seg, &p, &map, &mut bag, &stop).unwrap();
         assert_eq!(rep.setpoints as usize, p.len());
@@ -236,24 +238,29 @@ fn assert_identical(a_name: &str, a: &Run, b_name: &str, b: &Run) {
     }
 }
 
-fn memory_run() -> Run {
+fn memory_run(order: [usize; 3]) -> Run {
     let bus = MemoryBus::new();
-    stream_three_segments(MemoryTransport::on(&bus), MemoryTransport::on(&bus))
+    stream_three_segments(MemoryTransport::on(&bus), MemoryTransport::on(&bus), order)
 }
 
-fn ros2_run(domain_id: u16) -> Run {
+fn ros2_run(domain_id: u16, order: [usize; 3]) -> Run {
     stream_three_segments(
         Ros2Transport::create("rig", net(domain_id)).unwrap(),
         Ros2Transport::create("controller", net(domain_id)).unwrap(),
+        order,
     )
 }
 
+// Each segment restarts the simulator from its own seed at its own start time, so a
+// segment's samples do not depend on what ran before it: the second run of each test streams
+// the segments in another order.
+
 #[test]
 fn issue_7_lockstep_segments_are_complete_and_reproducible_in_memory() {
-    let a = memory_run();
+    let a = memory_run([0, 1, 2]);
     check_complete("memory run 1", &a);
-    let b = memory_run();
-    check_complete("memory run 2", &b);
+    let b = memory_run([2, 0, 1]);
+    check_complete("memory run 2 (segments 2, 0, 1)", &b);
     assert_identical("memory run 1", &a, "memory run 2", &b);
 }
 
@@ -264,12 +271,12 @@ fn issue_7_lockstep_segments_over_ros2_are_complete_and_equal_to_in_memory() {
         || {
             // Each ROS 2 run on a domain of its own: no participant of one run is seen by
             // the other, as if they were two processes started one after the other.
-            let a = ros2_run(0);
+            let a = ros2_run(0, [0, 1, 2]);
             check_complete("ROS 2 run 1", &a);
-            let b = ros2_run(1);
-            check_complete("ROS 2 run 2", &b);
+            let b = ros2_run(1, [1, 2, 0]);
+            check_complete("ROS 2 run 2 (segments 1, 2, 0)", &b);
             assert_identical("ROS 2 run 1", &a, "ROS 2 run 2", &b);
-            let m = memory_run();
+            let m = memory_run([0, 1, 2]);
             check_complete("memory run", &m);
             assert_identical("ROS 2 run 1", &a, "memory run", &m);
         },
