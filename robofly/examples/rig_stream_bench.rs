@@ -70,7 +70,8 @@ fn run<T: Transport + 'static>(
     let tmp = std::env::temp_dir().join(format!("robofly_bench_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
     let mut bag = BagWriter::create(&tmp).expect("bag");
-    controller::stream::add_recorded_topics(&mut bag).expect("bag topics");
+    controller::stream::add_recorded_topics(&mut bag, &robofly::topics::Topics::default())
+        .expect("bag topics");
     let cfg = StreamConfig {
         lookahead_s,
         ..Default::default()

@@ -128,7 +128,7 @@ fn stream_three_segments<T: Transport + 'static>(rig_t: T, ctl_t: T, order: [usi
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("bag");
     let mut bag = BagWriter::create(&dir).unwrap();
-    controller::stream::add_recorded_topics(&mut bag).unwrap();
+    controller::stream::add_recorded_topics(&mut bag, &robofly::topics::Topics::default()).unwrap();
     let map = motor_map();
     let stop = AtomicBool::new(false);
     let mut segments = Vec::new();
@@ -387,6 +387,7 @@ fn rogue<T: Transport>(
                     first_index: (from / DT_NS) as u64,
                     force: vec![fake; 10],
                     torque: vec![fake; 10],
+                    flags: vec![],
                 }));
                 ok(js.publish(&JointState {
                     header,
@@ -430,7 +431,7 @@ fn rogue_writer_is_refused<T: Transport + 'static>(rig_t: T, ctl_t: T, rogue_t: 
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("bag");
     let mut bag = BagWriter::create(&dir).unwrap();
-    controller::stream::add_recorded_topics(&mut bag).unwrap();
+    controller::stream::add_recorded_topics(&mut bag, &robofly::topics::Topics::default()).unwrap();
     let rep = ctl
         .run_segment(&seg, &plan, &motor_map(), &mut bag, &AtomicBool::new(false))
         .unwrap();

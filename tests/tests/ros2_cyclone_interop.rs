@@ -87,7 +87,8 @@ fn ros2_cyclone_interop() {
         )
         .unwrap();
         let mut bag = BagWriter::create(tmp.path().join("bag")).unwrap();
-        controller::stream::add_recorded_topics(&mut bag).unwrap();
+        controller::stream::add_recorded_topics(&mut bag, &robofly::topics::Topics::default())
+            .unwrap();
         let stream = {
             let mut ctl = Controller::new(
                 Ros2Transport::create("controller", NET).unwrap(),

@@ -52,7 +52,7 @@ fn run(mode: ClockMode, duration_s: f64) -> Run {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("maneuver");
     let mut bag = BagWriter::create(&dir).unwrap();
-    controller::stream::add_recorded_topics(&mut bag).unwrap();
+    controller::stream::add_recorded_topics(&mut bag, &robofly::topics::Topics::default()).unwrap();
     bag.write_run_info("[maneuver]\nkind = \"sine\"\n", None)
         .unwrap();
     let cfg = StreamConfig::default();

@@ -23,7 +23,8 @@ fn ros2_recording_is_read_by_rosbags_and_mcap() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("run_0001");
     let mut bag = BagWriter::create(&dir).unwrap();
-    robofly::controller::stream::add_recorded_topics(&mut bag).unwrap();
+    robofly::controller::stream::add_recorded_topics(&mut bag, &robofly::topics::Topics::default())
+        .unwrap();
     // The controller records neither the per-sample wrench nor /clock; a recorder that wants
     // them adds them itself.
     assert!(matches!(
@@ -78,6 +79,7 @@ fn ros2_recording_is_read_by_rosbags_and_mcap() {
                     .iter()
                     .map(|(_, w)| w.torque)
                     .collect(),
+                flags: vec![],
             },
         )
         .unwrap();

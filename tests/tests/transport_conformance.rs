@@ -216,6 +216,7 @@ fn conformance<T: Transport>(mut pair: impl FnMut() -> (T, T), prefix: &str) {
                 3
             ],
             torque: vec![Vector3::default(); 3],
+            flags: vec![0, 1, 6],
         },
     );
     roundtrip(

@@ -43,7 +43,7 @@ fn maneuver<T: Transport + 'static>(
     );
     let tmp = tempfile::tempdir().unwrap();
     let mut bag = BagWriter::create(tmp.path().join("bag")).unwrap();
-    controller::stream::add_recorded_topics(&mut bag).unwrap();
+    controller::stream::add_recorded_topics(&mut bag, &robofly::topics::Topics::default()).unwrap();
     let cfg = StreamConfig::default();
     let map = LinearMotorMap::default();
     let plan = controller::plan(
@@ -294,7 +294,7 @@ fn transport_rig_underrun_in_real_time_is_a_fault_and_stops_smoothly() {
 /// setpoint of a segment that streamed without error is executed as planned, and the
 /// commanded motion never jumps.
 #[test]
-#[ignore = "rig bug: a real-time segment begun during the rig's smooth stop is not executed, then jumped into"]
+
 fn transport_rig_real_time_segment_begun_during_the_stop_is_executed_or_refused() {
     let bus = MemoryBus::new();
     let rig = RigThread::spawn(
@@ -327,7 +327,7 @@ fn transport_rig_real_time_segment_begun_during_the_stop_is_executed_or_refused(
     let plan = controller::plan(&src, SafetyLimits::default(), &map, 1000.0, 1.0).unwrap();
     let tmp = tempfile::tempdir().unwrap();
     let mut bag = BagWriter::create(tmp.path().join("bag")).unwrap();
-    controller::stream::add_recorded_topics(&mut bag).unwrap();
+    controller::stream::add_recorded_topics(&mut bag, &robofly::topics::Topics::default()).unwrap();
     let mut results = Vec::new();
     for index in 0..2u32 {
         // 0.3 s after the rig's newest sample, on its step grid.

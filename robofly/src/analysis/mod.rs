@@ -608,17 +608,24 @@ mod tests {
             fraction: 0.5,
             target: -1e-4,
             applied_scale: 1.0,
-            sensor_mean: {
-                // A pure stroke-plane Fz, as the sensor sees it.
-                let g = sim_rig::loads::RigGeometry::new(&sim_rig::config::RigConfig::default());
-                let w = sim_rig::loads::Wrench {
-                    force: Vector3::new(0.0, 0.0, fz),
-                    moment: Vector3::zeros(),
-                };
-                let s = g.to_sensor(&g.stroke_to_rig(&w));
-                [
-                    s.force.x, s.force.y, s.force.z, s.moment.x, s.moment.y, s.moment.z,
-                ]
+            window: Window {
+                samples: 1,
+                sensor_saturated: 0,
+                actuator_limited: 0,
+                held: 0,
+                mean: {
+                    // A pure stroke-plane Fz, as the sensor sees it.
+                    let g =
+                        sim_rig::loads::RigGeometry::new(&sim_rig::config::RigConfig::default());
+                    let w = sim_rig::loads::Wrench {
+                        force: Vector3::new(0.0, 0.0, fz),
+                        moment: Vector3::zeros(),
+                    };
+                    let s = g.to_sensor(&g.stroke_to_rig(&w));
+                    [
+                        s.force.x, s.force.y, s.force.z, s.moment.x, s.moment.y, s.moment.z,
+                    ]
+                },
             },
             predicted_fly: Loads::ZERO,
         };
