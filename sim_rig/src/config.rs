@@ -62,17 +62,39 @@ impl From<rig_model::ConfigError> for ConfigError {
     }
 }
 
+/// Which added-mass model the truth uses (see `docs/sim_rig.md`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AddedMassModel {
+    /// Potential flow, conservative: the load is minus the rate of change of the fluid
+    /// impulse of the strip-theory flat-plate added mass (Kirchhoff's equations; Newman,
+    /// *Marine Hydrodynamics* §4.13; Whitney & Wood 2010, *J. Fluid Mech.* 660). Its mean over
+    /// a closed periodic wingbeat is zero.
+    #[default]
+    Kirchhoff,
+    /// Sane & Dickinson 2002 (*J. Exp. Biol.* 205:1087): normal force from the normal
+    /// acceleration only; the rotation of the plate normal is left out, so the wingbeat mean
+    /// is not zero.
+    SaneDickinson,
+}
+
 /// Switches of the truth model (see `docs/sim_rig.md` for equations and sources).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TruthConfig {
     /// Quasi-steady translational + rotational forces of the kinematics crate.
     pub quasi_steady: bool,
-    /// Added mass (Sane & Dickinson 2002 form, per blade element).
+    /// Added mass of the wings (model: `added_mass_model`).
     pub added_mass: bool,
+    /// The added-mass model (default: Kirchhoff, conservative).
+    pub added_mass_model: AddedMassModel,
     /// Chordwise centre of pressure moving with the angle of attack (Dickinson et al. 1999).
     pub moving_center_of_pressure: bool,
-    /// Wagner lag of the circulatory (translational) force (Jones' two-lag form).
+    /// Wagner lag of the circulatory (translational) force (Jones' two-lag form). Off by
+    /// default: with a leading-edge vortex the lift of a revolving wing builds up within ≈ 2
+    /// chords of travel and then stays (Dickinson & Götz 1993, *J. Exp. Biol.* 174:45), while
+    /// Wagner's attached-flow function takes tens of semichords; with the lag on the global
+    /// wingbeat's mean lift falls to ≈ 65 % of QS, which no RoboFly measurement shows.
     pub wagner_lag: bool,
     /// Wing inertia under the wings' angular accelerations.
     pub wing_inertia: bool,
@@ -85,8 +107,9 @@ impl Default for TruthConfig {
         TruthConfig {
             quasi_steady: true,
             added_mass: true,
+            added_mass_model: AddedMassModel::Kirchhoff,
             moving_center_of_pressure: true,
-            wagner_lag: true,
+            wagner_lag: false,
             wing_inertia: true,
             gravity_buoyancy: true,
         }
@@ -99,6 +122,7 @@ impl TruthConfig {
         TruthConfig {
             quasi_steady: true,
             added_mass: false,
+            added_mass_model: AddedMassModel::Kirchhoff,
             moving_center_of_pressure: false,
             wagner_lag: false,
             wing_inertia: false,
@@ -112,8 +136,10 @@ impl TruthConfig {
 #[serde(deny_unknown_fields, default)]
 pub struct ActuatorConfig {
     /// Ideal actuators: the joints take the commanded angles at the end of every step (index ·
-    /// step angle, calibration of the pulse), rates and accelerations by differences of
-    /// successive commands. For load-model validation use [`crate::Rig::step_joints`].
+    /// step angle, calibration of the pulse), the rate of the ramp between successive commands,
+    /// and no acceleration (a second difference of quantised commands is noise, not motion):
+    /// for the quasi-steady validation. With exact accelerations use
+    /// [`crate::Rig::step_joints`].
     pub ideal: bool,
     /// Stroke stepper (both wings).
     pub stepper: StepperConfig,

@@ -30,7 +30,7 @@ pub mod servo;
 pub mod stepper;
 pub use rig_model::units;
 
-pub use config::{ConfigError, RigConfig};
+pub use config::{AddedMassModel, ConfigError, RigConfig};
 pub use loads::{LoadParts, Wrench};
 pub use motor_map::{Commands, MotorMap, MotorMapError, WingCommand};
 pub use rig::{Measurements, Rig, RigError, TruthLoads, WingFlags};

@@ -31,14 +31,26 @@ use kinematics::wingbeat::{PerWing, Wing, WingState};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::config::{ConfigError, RigConfig};
+use crate::config::{AddedMassModel, ConfigError, RigConfig};
 pub use rig_model::geometry::{RigGeometry, WingMass, Wrench};
 
-/// The per-wing contributions at one instant (stroke-plane coordinates, about the rig origin).
+/// The per-wing contributions at one instant (stroke-plane coordinates, about the rig origin),
+/// one field per truth term.
+///
+/// The six terms [`LoadParts::terms`] (`quasi_steady`, `center_of_pressure`, `wagner`,
+/// `added_mass`, `inertia`, `gravity_buoyancy`) sum to [`LoadParts::total`]; `hydrodynamic` is
+/// the circulatory subtotal `quasi_steady + center_of_pressure + wagner`, kept as one field for
+/// the stepper's load torque and for reports that do not split it.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct LoadParts {
-    /// Quasi-steady (translational + rotational), after the Wagner lag and centre-of-pressure
-    /// terms when they are on (N, N·m).
+    /// The kinematics crate's quasi-steady load, translational + rotational (N, N·m).
+    pub quasi_steady: Wrench,
+    /// The moving centre of pressure: the extra pitching moment of the translational force
+    /// acting at `x̂_cp(α)` instead of on the span axis (N, N·m).
+    pub center_of_pressure: Wrench,
+    /// The Wagner lag: lagged minus unlagged translational load (N, N·m).
+    pub wagner: Wrench,
+    /// Circulatory subtotal `quasi_steady + center_of_pressure + wagner` (N, N·m).
     pub hydrodynamic: Wrench,
     /// Added mass (N, N·m).
     pub added_mass: Wrench,
@@ -49,9 +61,56 @@ pub struct LoadParts {
 }
 
 impl LoadParts {
+    /// Names of the six terms, in the order of [`LoadParts::terms`].
+    pub const TERM_NAMES: [&'static str; 6] = [
+        "quasi_steady",
+        "center_of_pressure",
+        "wagner",
+        "added_mass",
+        "inertia",
+        "gravity_buoyancy",
+    ];
+
+    /// The six truth terms (they sum to [`LoadParts::total`]).
+    pub fn terms(&self) -> [Wrench; 6] {
+        [
+            self.quasi_steady,
+            self.center_of_pressure,
+            self.wagner,
+            self.added_mass,
+            self.inertia,
+            self.gravity_buoyancy,
+        ]
+    }
+
     /// Sum of all parts.
     pub fn total(&self) -> Wrench {
         self.hydrodynamic + self.added_mass + self.inertia + self.gravity_buoyancy
+    }
+
+    /// Every field mapped by `f` (a frame change; linear in the wrench).
+    pub fn map(&self, f: impl Fn(&Wrench) -> Wrench) -> LoadParts {
+        LoadParts {
+            quasi_steady: f(&self.quasi_steady),
+            center_of_pressure: f(&self.center_of_pressure),
+            wagner: f(&self.wagner),
+            hydrodynamic: f(&self.hydrodynamic),
+            added_mass: f(&self.added_mass),
+            inertia: f(&self.inertia),
+            gravity_buoyancy: f(&self.gravity_buoyancy),
+        }
+    }
+}
+
+impl std::ops::AddAssign for LoadParts {
+    fn add_assign(&mut self, o: LoadParts) {
+        self.quasi_steady += o.quasi_steady;
+        self.center_of_pressure += o.center_of_pressure;
+        self.wagner += o.wagner;
+        self.hydrodynamic += o.hydrodynamic;
+        self.added_mass += o.added_mass;
+        self.inertia += o.inertia;
+        self.gravity_buoyancy += o.gravity_buoyancy;
     }
 }
 
@@ -223,28 +282,32 @@ impl LoadModel {
         dt_s: f64,
     ) -> LoadParts {
         let t = &self.truth;
-        let joint = self.geometry.body.stroke_plane.body_to_stroke()
-            * self.geometry.body.joint_body_m(wing);
+        let joint = self.joint_stroke(wing);
         let r = pose.rotation;
         let mut parts = LoadParts::default();
         let wagner = t.wagner_lag;
         let cop_on = t.moving_center_of_pressure;
         if let (true, Some(qs)) = (t.quasi_steady, &self.qs) {
             let l = qs.wing_loads_with_pose(wing, state, pose, &BodyMotion::STATIONARY);
-            if !wagner && !cop_on {
-                let tot = l.total();
-                parts.hydrodynamic = Wrench {
-                    force: tot.force_n,
-                    moment: tot.moment_nm,
-                };
-            } else {
+            let tot = l.total();
+            parts.quasi_steady = Wrench {
+                force: tot.force_n,
+                moment: tot.moment_nm,
+            };
+            if cop_on || wagner {
                 // Translational part in the wing frame about the joint.
                 let ft = l.translational.force_n;
                 let mt = l.translational.moment_nm - joint.cross(&ft);
-                let mut fw = r.transpose() * ft;
+                let fw = r.transpose() * ft;
                 let mut mw = r.transpose() * mt;
                 if cop_on {
-                    mw.y += self.cop_moment(pose);
+                    let dm = self.cop_moment(pose);
+                    mw.y += dm;
+                    // A pure couple about the wing's y axis: the same about any point.
+                    parts.center_of_pressure = Wrench {
+                        force: Vector3::zeros(),
+                        moment: r * Vector3::new(0.0, dm, 0.0),
+                    };
                 }
                 if wagner {
                     let st = self.lag.get_mut(wing);
@@ -252,42 +315,33 @@ impl LoadModel {
                     let ds = 2.0 * v.norm() / self.mean_chord_m * dt_s;
                     let (e1, e2) = (exp_neg(WAGNER_B[0] * ds), exp_neg(WAGNER_B[1] * ds));
                     let target = [fw.x, fw.y, fw.z, mw.x, mw.y, mw.z];
-                    let mut out = [0.0; 6];
+                    let mut lag = [0.0; 6];
                     for i in 0..6 {
                         // Indicial response 1 − A₁e^{−b₁s} − A₂e^{−b₂s} to each change.
                         let d = target[i] - st.prev[i];
                         st.y1[i] = st.y1[i] * e1 + WAGNER_A[0] * d;
                         st.y2[i] = st.y2[i] * e2 + WAGNER_A[1] * d;
                         st.prev[i] = target[i];
-                        out[i] = target[i] - st.y1[i] - st.y2[i];
+                        lag[i] = -st.y1[i] - st.y2[i];
                     }
-                    fw = Vector3::new(out[0], out[1], out[2]);
-                    mw = Vector3::new(out[3], out[4], out[5]);
+                    let f = r * Vector3::new(lag[0], lag[1], lag[2]);
+                    parts.wagner = Wrench {
+                        force: f,
+                        moment: r * Vector3::new(lag[3], lag[4], lag[5]) + joint.cross(&f),
+                    };
                 }
-                let f = r * fw;
-                let m = r * mw + joint.cross(&f);
-                let rot = l.rotational;
-                parts.hydrodynamic = Wrench {
-                    force: f + rot.force_n,
-                    moment: m + rot.moment_nm,
-                };
             }
+            parts.hydrodynamic = parts.quasi_steady + parts.center_of_pressure + parts.wagner;
         }
-        let aw = pose.angular_acceleration_wing();
         if t.added_mass && self.rho_fluid > 0.0 {
-            let a = &self.am;
-            let fz = aw.x * a[0] - aw.y * a[1];
-            let mx = aw.x * a[2] - aw.y * a[3];
-            let my = -(aw.x * a[3] - aw.y * a[4]) + a[5] * aw.y;
-            let f = r * Vector3::new(0.0, 0.0, fz);
-            let m = r * Vector3::new(mx, my, 0.0) + joint.cross(&f);
-            parts.added_mass = Wrench {
-                force: f,
-                moment: m,
+            parts.added_mass = match t.added_mass_model {
+                AddedMassModel::Kirchhoff => self.added_mass_kirchhoff(wing, pose),
+                AddedMassModel::SaneDickinson => self.added_mass_sane_dickinson(wing, pose),
             };
         }
         let c_w = self.mass.centroid_m;
         if t.wing_inertia && self.mass.mass_kg > 0.0 {
+            let aw = pose.angular_acceleration_wing();
             let ww = pose.angular_velocity_wing();
             let a_c = aw.cross(&c_w) + ww.cross(&ww.cross(&c_w));
             let j = &self.mass.inertia_joint;
@@ -309,6 +363,84 @@ impl LoadModel {
             };
         }
         parts
+    }
+
+    /// The joint of `wing` in stroke-plane coordinates (m).
+    fn joint_stroke(&self, wing: Wing) -> Vector3<f64> {
+        self.geometry.body.stroke_plane.body_to_stroke() * self.geometry.body.joint_body_m(wing)
+    }
+
+    /// The potential-flow added-mass load of a flat-plate wing, as the rate of change of the
+    /// fluid impulse (Kirchhoff's equations for a body rotating about the fixed joint):
+    /// `F = −(Ṗ + ω×P)`, `M_O = −(A ω̇ + ω×A ω)` in the wing frame, with `P = A₁₂ω` and
+    /// `L_O = Aω` the linear and angular impulse of the strip-theory added-mass tensor
+    /// ([`LoadModel::added_mass_tensor`]). Over a closed periodic wingbeat both average to zero.
+    /// Sources: Newman, *Marine Hydrodynamics* (1977) §4.13; Whitney & Wood 2010, *J. Fluid
+    /// Mech.* 660:197.
+    fn added_mass_kirchhoff(&self, wing: Wing, pose: &WingPose) -> Wrench {
+        let r = pose.rotation;
+        let w = pose.angular_velocity_wing();
+        let aw = pose.angular_acceleration_wing();
+        let (p, l) = self.added_impulse_wing(&w);
+        let (pd, ld) = self.added_impulse_wing(&aw);
+        let f = r * (-(pd + w.cross(&p)));
+        let m = r * (-(ld + w.cross(&l)));
+        Wrench {
+            force: f,
+            moment: m + self.joint_stroke(wing).cross(&f),
+        }
+    }
+
+    /// Sane & Dickinson's (2002) added-mass form: the normal force from the normal
+    /// acceleration only, no rotation of the plate normal (its wingbeat mean is not zero).
+    fn added_mass_sane_dickinson(&self, wing: Wing, pose: &WingPose) -> Wrench {
+        let r = pose.rotation;
+        let aw = pose.angular_acceleration_wing();
+        let a = &self.am;
+        let fz = aw.x * a[0] - aw.y * a[1];
+        let mx = aw.x * a[2] - aw.y * a[3];
+        let my = -(aw.x * a[3] - aw.y * a[4]) + a[5] * aw.y;
+        let f = r * Vector3::new(0.0, 0.0, fz);
+        Wrench {
+            force: f,
+            moment: r * Vector3::new(mx, my, 0.0) + self.joint_stroke(wing).cross(&f),
+        }
+    }
+
+    /// Linear impulse `P = A₁₂ω` and angular impulse about the joint `L = A ω` of the added
+    /// mass for a wing-frame angular velocity `w` (wing frame; kg·m/s, kg·m²/s).
+    fn added_impulse_wing(&self, w: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        // Normal velocity of an element's mid-chord: u_n = ω_x r − ω_y x_mc.
+        let a = &self.am;
+        // am holds −m_e sums: Σ−m r, Σ−m x, Σ−m r², Σ−m r x, Σ−m x², −Σ I_e.
+        let pz = -(a[0] * w.x - a[1] * w.y);
+        let lx = -(a[2] * w.x - a[3] * w.y);
+        let ly = -(-a[3] * w.x + a[4] * w.y) - a[5] * w.y;
+        (Vector3::new(0.0, 0.0, pz), Vector3::new(lx, ly, 0.0))
+    }
+
+    /// The strip-theory added-mass tensor of one wing about its joint, wing frame (kg·m²):
+    /// `A = Σ m_e g gᵀ + Σ I_e ŷŷᵀ`, `g = (r, −x_mc, 0)`, with the flat plate's
+    /// `m_e = (π/4)ρc²Δr` (normal translation) and `I_e = (π/128)ρc⁴Δr` (pitch about the
+    /// mid-chord) per element; the kinetic energy of the fluid is `½ωᵀAω`.
+    pub fn added_mass_tensor(&self) -> nalgebra::Matrix3<f64> {
+        let a = &self.am;
+        nalgebra::Matrix3::new(-a[2], a[3], 0.0, a[3], -a[4] - a[5], 0.0, 0.0, 0.0, 0.0)
+    }
+
+    /// The added-mass fluid impulse of `wing` in pose `pose`: linear impulse and angular impulse
+    /// about the rig origin, stroke-plane coordinates (kg·m/s, kg·m²/s). The Kirchhoff load is
+    /// minus its time derivative.
+    pub fn added_mass_impulse(&self, wing: Wing, pose: &WingPose) -> (Vector3<f64>, Vector3<f64>) {
+        let (p, l) = self.added_impulse_wing(&pose.angular_velocity_wing());
+        let ps = pose.rotation * p;
+        (ps, pose.rotation * l + self.joint_stroke(wing).cross(&ps))
+    }
+
+    /// Kinetic energy of the fluid's added mass, `½ωᵀAω` (J).
+    pub fn added_mass_energy(&self, pose: &WingPose) -> f64 {
+        let w = pose.angular_velocity_wing();
+        0.5 * w.dot(&(self.added_mass_tensor() * w))
     }
 
     /// Extra pitching moment (wing `y`) of the moving centre of pressure (N·m).
@@ -390,6 +522,99 @@ mod tests {
                     "{fast} vs {brute}"
                 );
             }
+        }
+    }
+
+    fn closed_global(f_hz: f64) -> kinematics::wingbeat::Wingbeat {
+        let mut wb =
+            kinematics::fit::periodic_closure(&kinematics::seed::global_wingbeat()).unwrap();
+        wb.frequency_hz = f_hz;
+        wb
+    }
+
+    fn added_mass_only(model: AddedMassModel) -> LoadModel {
+        let mut cfg = RigConfig::default();
+        cfg.truth = crate::config::TruthConfig {
+            added_mass: true,
+            added_mass_model: model,
+            ..crate::config::TruthConfig::quasi_steady_only()
+        };
+        cfg.truth.quasi_steady = false;
+        LoadModel::new(&cfg).unwrap()
+    }
+
+    fn am_load(m: &mut LoadModel, wb: &kinematics::wingbeat::Wingbeat, t: f64) -> [f64; 6] {
+        let mut s = [0.0; 6];
+        for w in Wing::BOTH {
+            let st = wb.wing_state(w, t);
+            let pose = kinematics::frames::wing_pose(w, &st);
+            let a = m.wing_parts(w, &st, &pose, 1e-3).added_mass.to_array();
+            for i in 0..6 {
+                s[i] += a[i];
+            }
+        }
+        s
+    }
+
+    #[test]
+    fn kirchhoff_added_mass_averages_to_zero_over_a_closed_wingbeat() {
+        let wb = closed_global(0.26);
+        let n = 4000;
+        let mut mean = [0.0; 6];
+        let mut rms = [0.0; 6];
+        let mut m = added_mass_only(AddedMassModel::Kirchhoff);
+        for k in 0..n {
+            let a = am_load(&mut m, &wb, k as f64 / (n as f64 * wb.frequency_hz));
+            for i in 0..6 {
+                mean[i] += a[i] / n as f64;
+                rms[i] += a[i] * a[i] / n as f64;
+            }
+        }
+        let scale = rms.iter().cloned().fold(0.0, f64::max).sqrt();
+        for i in 0..6 {
+            assert!(mean[i].abs() < 1e-6 * scale, "{i}: mean {mean:?}, rms scale {scale}");
+        }
+        // The Sane & Dickinson form (no rotation of the normal) does not average out.
+        let mut sd = added_mass_only(AddedMassModel::SaneDickinson);
+        let mut fz = 0.0;
+        for k in 0..n {
+            fz += am_load(&mut sd, &wb, k as f64 / (n as f64 * wb.frequency_hz))[2] / n as f64;
+        }
+        assert!(fz.abs() > 1e-3 * scale, "S&D mean F_z {fz}");
+    }
+
+    #[test]
+    fn kirchhoff_added_mass_is_minus_the_rate_of_the_fluid_impulse_and_conserves_energy() {
+        let wb = closed_global(0.26);
+        let mut m = added_mass_only(AddedMassModel::Kirchhoff);
+        let h = 1e-5;
+        let mut peak: f64 = 0.0;
+        let mut worst = [0.0f64; 3];
+        for k in 0..200 {
+            let t = 0.013 + k as f64 * 0.0191;
+            for w in Wing::BOTH {
+                let pose = |t: f64| kinematics::frames::wing_pose(w, &wb.wing_state(w, t));
+                let (p_plus, l_plus) = m.added_mass_impulse(w, &pose(t + h));
+                let (p_minus, l_minus) = m.added_mass_impulse(w, &pose(t - h));
+                let dp = (p_plus - p_minus) / (2.0 * h);
+                let dl = (l_plus - l_minus) / (2.0 * h);
+                let st = wb.wing_state(w, t);
+                let p0 = pose(t);
+                let load = m.wing_parts(w, &st, &p0, 1e-3).added_mass;
+                peak = peak.max(load.force.norm()).max(load.moment.norm());
+                worst[0] = worst[0].max((load.force + dp).norm());
+                worst[1] = worst[1].max((load.moment + dl).norm());
+                // Power about the joint: M_O·ω = −dE/dt, E = ½ωᵀAω.
+                let joint = m.joint_stroke(w);
+                let m_joint = load.moment - joint.cross(&load.force);
+                let de = (m.added_mass_energy(&pose(t + h)) - m.added_mass_energy(&pose(t - h)))
+                    / (2.0 * h);
+                worst[2] = worst[2].max((m_joint.dot(&p0.angular_velocity) + de).abs());
+            }
+        }
+        assert!(peak > 0.1, "peak added-mass load {peak}");
+        for (i, what) in ["F + dP/dt", "M + dL/dt", "M·ω + dE/dt"].iter().enumerate() {
+            assert!(worst[i] < 1e-5 * peak, "{what}: {} (peak {peak})", worst[i]);
         }
     }
 }

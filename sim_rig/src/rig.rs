@@ -237,9 +237,12 @@ impl Rig {
                 let mut s = WingState::default();
                 for (k, a) in Angle::ALL.into_iter().enumerate() {
                     let v = *c.get(a);
+                    // The joint follows the driver's linear ramp from the previous command to
+                    // this one: its rate is the ramp's; its acceleration (impulses at the step
+                    // boundaries of a quantised command) is not reported: a second difference
+                    // of microsteps is ≈ 10³ rad/s² of noise at 1 kHz.
                     let rate = (v - p[k][0]) / dt_s;
-                    let acc = (rate - p[k][1]) / dt_s;
-                    *s.get_mut(a) = [v, rate, acc, 0.0, 0.0];
+                    *s.get_mut(a) = [v, rate, 0.0, 0.0, 0.0];
                     n[k] = [v, rate];
                 }
                 s
@@ -357,24 +360,11 @@ impl Rig {
                 Wing::Left => -1.0,
             };
             *self.stroke_torque.get_mut(w) = axis * m_joint.z;
-            let rig = LoadParts {
-                hydrodynamic: geo.stroke_to_rig(&p.hydrodynamic),
-                added_mass: geo.stroke_to_rig(&p.added_mass),
-                inertia: geo.stroke_to_rig(&p.inertia),
-                gravity_buoyancy: geo.stroke_to_rig(&p.gravity_buoyancy),
-            };
-            sum.hydrodynamic += rig.hydrodynamic;
-            sum.added_mass += rig.added_mass;
-            sum.inertia += rig.inertia;
-            sum.gravity_buoyancy += rig.gravity_buoyancy;
+            let rig = p.map(|x| geo.stroke_to_rig(x));
+            sum += rig;
             *wings_rig.get_mut(w) = rig;
         }
-        let parts_sensor = LoadParts {
-            hydrodynamic: geo.to_sensor(&sum.hydrodynamic),
-            added_mass: geo.to_sensor(&sum.added_mass),
-            inertia: geo.to_sensor(&sum.inertia),
-            gravity_buoyancy: geo.to_sensor(&sum.gravity_buoyancy),
-        };
+        let parts_sensor = sum.map(|x| geo.to_sensor(x));
         TruthLoads {
             total_sensor: geo.to_sensor(&sum.total()),
             parts_sensor,

@@ -9,7 +9,10 @@
 //! * Pulse → reference angle through the lab's [`CalibrationTable`].
 //! * Response: second order, `θ̈ = ωₙ²(θ_ref − θ) − 2ζωₙθ̇` with `ωₙ = 2π·bandwidth_hz`
 //!   (for ζ = 1/√2 this is the −3 dB bandwidth), integrated exactly over each sub-step
-//!   (matrix exponential), and `|θ̇| ≤ slew_rate` (the motor's speed limit).
+//!   (matrix exponential). The speed limit `|θ̇| ≤ slew_rate` acts on the rate the position
+//!   loop asks for, `θ̈ = 2ζωₙ(sat(ωₙ/(2ζ)·(θ_ref − θ)) − θ̇)` (equal to the linear response
+//!   below the limit), so rate and acceleration stay continuous: the state (angle, rate) is
+//!   integrated, the acceleration is the equation of motion at the state reached.
 //! * Mechanical stops at `[lo, hi]` (rad): the joint stops there, and the hit is flagged.
 
 use serde::{Deserialize, Serialize};
@@ -44,7 +47,7 @@ pub struct Servo {
     angle: f64,
     /// Joint rate (rad/s).
     rate: f64,
-    /// Joint acceleration at the end of the last sub-step (rad/s²).
+    /// Mean joint acceleration over the last step, its rate change over the step (rad/s²).
     acc: f64,
     /// Pulse in use (µs, after range limiting and deadband).
     pulse_in_use_us: f64,
@@ -167,6 +170,7 @@ impl Servo {
                 t
             }
         };
+        let rate_start = self.rate;
         let mut t = t_s;
         for _ in 0..n {
             // Latch the pulse at every frame boundary inside this sub-step's start.
@@ -181,29 +185,28 @@ impl Servo {
                 }
             }
             let e0 = self.angle - self.reference;
-            let (e1, v1) = phi.apply(e0, self.rate);
+            let (zeta, wn) = (self.cfg.damping_ratio, self.omega_n);
+            // The position loop asks for the rate ωₙ/(2ζ)·(θ_ref − θ), limited to the slew
+            // rate s; the rate follows with 2ζωₙ: θ̈ = 2ζωₙ(sat_s(ωₙ/(2ζ)·(θ_ref − θ)) − θ̇). In
+            // the linear range this is the second-order response above; saturated it is a
+            // first-order approach to ±s. Both pieces are integrated exactly over the
+            // sub-step (the regime is that of the sub-step's start), so rate and acceleration
+            // stay continuous and bounded.
             let smax = self.cfg.slew_rate;
-            if v1.abs() > smax {
-                // Speed-limited: the joint moves at the slew rate towards the reference.
-                let dir = if v1.abs() > 0.0 {
-                    v1.signum()
-                } else {
-                    -e0.signum()
-                };
-                let v = dir * smax;
-                let mut a = self.angle + v * h;
-                // Do not overshoot the reference while slewing.
-                if (a - self.reference) * (self.angle - self.reference) < 0.0 {
-                    a = self.reference;
-                }
-                self.acc = (v - self.rate) / h;
-                self.angle = a;
-                self.rate = if a == self.reference { 0.0 } else { v };
+            let v_cmd = -wn / (2.0 * zeta) * e0;
+            if v_cmd.abs() > smax {
+                let s = smax * v_cmd.signum();
+                let k = 2.0 * zeta * wn;
+                let ex = (-k * h).exp();
+                let v0 = self.rate;
+                self.angle += s * h + (v0 - s) * (1.0 - ex) / k;
+                self.rate = s + (v0 - s) * ex;
+                self.acc = k * (s - self.rate);
                 st.slew_limited = true;
             } else {
+                let (e1, v1) = phi.apply(e0, self.rate);
                 self.angle = self.reference + e1;
-                self.acc = -self.omega_n * self.omega_n * e1
-                    - 2.0 * self.cfg.damping_ratio * self.omega_n * v1;
+                self.acc = -wn * wn * e1 - 2.0 * zeta * wn * v1;
                 self.rate = v1;
             }
             if self.angle < self.limits_rad.0 || self.angle > self.limits_rad.1 {
@@ -214,6 +217,10 @@ impl Servo {
             }
             t += h;
         }
+        // The acceleration of the step: the joint's own rate change over it (the integrated
+        // equation of motion), so that Σ θ̈·dt equals the change of θ̇ — a reference that jumps
+        // at a PWM frame inside the step is not mis-sampled.
+        self.acc = (self.rate - rate_start) / dt_s;
         st.outside_calibration = self.outside_cal;
         st
     }
@@ -367,7 +374,9 @@ mod tests {
             max_rate = max_rate.max(s.rate().abs());
         }
         assert!(any_limited);
-        assert_relative_eq!(max_rate, 200f64.to_radians(), epsilon = 1e-9);
+        // The rate approaches the limit from below and never exceeds it.
+        assert!(max_rate <= 200f64.to_radians() * (1.0 + 1e-9), "{max_rate}");
+        assert!(max_rate > 0.999 * 200f64.to_radians(), "{max_rate}");
         assert_relative_eq!(s.angle(), 45f64.to_radians(), epsilon = 1e-4);
     }
 

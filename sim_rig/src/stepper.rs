@@ -7,13 +7,23 @@
 //! stepper with `p = full_steps_per_rev/4` pole pairs:
 //!
 //! ```text
-//! J θ̈ = T(f)·sin(p(θ_c − θ)) − b θ̇ − τ_load/G,    T(f) = T_hold·max(0, 1 − f/f_max)
+//! J θ̈ = T(f)·sin(p(θ_c − θ)) − b θ̇ + τ_load/G,    T(f) = T_hold·max(0, 1 − f/f_max)
 //! ```
 //!
 //! with `J = J_drive + J_wing/G²`. `J_drive = T_hold/α_max` follows from the configured no-load
-//! acceleration limit `α_max` (`max_accel_steps_s2`·δ), `b = 2ζ·√(J·p·T_hold)` from the damping
-//! ratio, and the pull-out torque falls linearly to zero at the maximum step rate `f_max`. A rotor
-//! The rotor is integrated semi-implicitly (symplectic Euler) with `ωₙh ≤ 0.1`. A rotor
+//! acceleration limit `α_max` (`max_accel_steps_s2`·δ), and the pull-out torque falls linearly
+//! to zero at the maximum step rate `f_max`. The holding torque is a stiff spring (`p·T` per
+//! radian for small lags) toward the commanded microstep position: the rotor is a pendulum
+//! about the field position (Kenjo & Sugawara, *Stepping Motors and their Microprocessor
+//! Controls*, 2nd ed. 1994, ch. 4). The viscous damping `b = 2ζ·√(J_drive·p·T_hold)` is the
+//! motor's own (ζ: damping ratio of the unloaded motor's single-step response); the wing's
+//! damping is the fluid's, through `τ_load`. (With `b` scaled by the loaded inertia, as before,
+//! the damping alone cost 1.25 N·m of the 1.9 N·m at the seed's stroke rates and full-strength
+//! maneuvers stalled.) The rotor state (angle, rate) is
+//! integrated semi-implicitly (symplectic Euler, stable for the stiff spring) with `ωₙh ≤ 0.1`;
+//! the reported acceleration is the equation of motion at the state reached, so angle, rate and
+//! acceleration of the wing come from the actuator's own continuous dynamics, never from
+//! differences of the quantised command. A rotor
 //! that falls behind (or ahead of) the field by more than half an electrical period slips to the
 //! next equilibrium: it has lost `steps_per_rev/p` microsteps (4 full steps). Lost steps are
 //! counted from the electrical lag, `round(p(θ_c − θ)/2π)·steps_per_rev/p`, and the wing keeps the
@@ -50,7 +60,7 @@ pub struct Stepper {
     theta: f64,
     /// Rotor rate (rad/s).
     omega: f64,
-    /// Rotor acceleration at the end of the last sub-step (rad/s²).
+    /// Mean rotor acceleration over the last step, its rate change over the step (rad/s²).
     alpha: f64,
     /// Commanded index at the end of the last step.
     index: i64,
@@ -150,7 +160,8 @@ impl Stepper {
         let g = cfg.gear_ratio;
         let j = self.j_drive + j_wing / (g * g);
         let k_max = cfg.holding_torque_nm;
-        let b = 2.0 * cfg.damping_ratio * (j * p * k_max).sqrt();
+        // The motor's own viscous damping, from the damping ratio of the unloaded motor.
+        let b = 2.0 * cfg.damping_ratio * (self.j_drive * p * k_max).sqrt();
         let rate = (index - self.index).unsigned_abs() as f64 / dt_s;
         let over_rate = rate > cfg.max_step_rate_hz;
         let torque = k_max * (1.0 - rate / cfg.max_step_rate_hz).max(0.0);
@@ -164,14 +175,17 @@ impl Stepper {
         // Field positions (motor rad) at the start and end of the step.
         let c0 = (self.index - self.injected) as f64 * delta;
         let c1 = (index - self.injected) as f64 * delta;
+        let omega_start = self.omega;
+        let accel = |theta: f64, omega: f64, cmd: f64| {
+            (torque * (p * (cmd - theta)).sin() - b * omega + tau_load_m) / j
+        };
         let mut at_limit = false;
         for i in 0..n {
             let frac = (i + 1) as f64 / n as f64;
             let cmd = c0 + (c1 - c0) * frac;
-            let alpha = (torque * (p * (cmd - self.theta)).sin() - b * self.omega + tau_load_m) / j;
-            self.omega += alpha * h;
+            // Semi-implicit (symplectic) Euler: rate first, then angle with the new rate.
+            self.omega += accel(self.theta, self.omega, cmd) * h;
             self.theta += self.omega * h;
-            self.alpha = alpha;
             // Mechanical stop.
             let phi = self.stroke();
             if phi.abs() > self.limit_rad {
@@ -179,10 +193,14 @@ impl Stepper {
                 let steps = lim / (self.direction * cfg.wing_step_angle()) + self.zero_index as f64;
                 self.theta = steps * delta;
                 self.omega = 0.0;
-                self.alpha = 0.0;
                 at_limit = true;
             }
         }
+        // The acceleration of the step: the rotor's own rate change over the step, i.e. the
+        // equation of motion integrated over its sub-steps (never a difference of commands), so
+        // that Σ φ̈·dt equals the change of φ̇ and conservative loads (inertia, added mass)
+        // average to zero over periodic motion.
+        self.alpha = (self.omega - omega_start) / dt_s;
         self.index = index;
         // Electrical lag in periods; the equilibrium slot is the nearest integer.
         let lag = p * (c1 - self.theta) / (2.0 * std::f64::consts::PI);
