@@ -6,6 +6,8 @@
 //! * [`motor_map`] — joint angle → stepper index and servo pulse through the calibration.
 //! * [`geometry`] — rig, stroke-plane and sensor frames ([`RigGeometry`]), [`Wrench`], and the
 //!   wing plate's mass properties ([`WingMass`]).
+//! * [`statics`] — weight and buoyancy of the wings as a function of the pose
+//!   ([`StaticLoad::static_load`]), for an analysis to subtract.
 //! * [`units`] — serde adapters degrees ↔ radians.
 //!
 //! No simulator, no I/O, no async: `cargo tree -p rig_model` shows no tokio, DDS or rand.
@@ -22,8 +24,10 @@ pub mod calibration;
 pub mod config;
 pub mod geometry;
 pub mod motor_map;
+pub mod statics;
 pub mod units;
 
 pub use config::{ConfigError, HardwareConfig, RigHardware};
 pub use geometry::{RigGeometry, WingMass, Wrench};
 pub use motor_map::{Commands, MotorMap, MotorMapError, WingCommand};
+pub use statics::StaticLoad;

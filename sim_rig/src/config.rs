@@ -91,10 +91,11 @@ pub struct TruthConfig {
     /// Chordwise centre of pressure moving with the angle of attack (Dickinson et al. 1999).
     pub moving_center_of_pressure: bool,
     /// Wagner lag of the circulatory (translational) force (Jones' two-lag form). Off by
-    /// default: with a leading-edge vortex the lift of a revolving wing builds up within ≈ 2
-    /// chords of travel and then stays (Dickinson & Götz 1993, *J. Exp. Biol.* 174:45), while
-    /// Wagner's attached-flow function takes tens of semichords; with the lag on the global
-    /// wingbeat's mean lift falls to ≈ 65 % of QS, which no RoboFly measurement shows.
+    /// default: the lift of a leading-edge vortex builds up within ≈ 2 chords of travel
+    /// (Dickinson & Götz 1993, *J. Exp. Biol.* 174:45) and stays on a revolving wing (Usherwood
+    /// & Ellington 2002, *J. Exp. Biol.* 205:1547), while Wagner's attached-flow function needs
+    /// ≈ 11 semichords for 90 %; with the lag on the global wingbeat's mean lift falls to 68 %
+    /// of QS, which no RoboFly measurement shows.
     pub wagner_lag: bool,
     /// Wing inertia under the wings' angular accelerations.
     pub wing_inertia: bool,

@@ -28,9 +28,11 @@ pub mod rig;
 pub mod sensor;
 pub mod servo;
 pub mod stepper;
+pub use rig_model::statics;
 pub use rig_model::units;
 
 pub use config::{AddedMassModel, ConfigError, RigConfig};
 pub use loads::{LoadParts, Wrench};
 pub use motor_map::{Commands, MotorMap, MotorMapError, WingCommand};
 pub use rig::{Measurements, Rig, RigError, TruthLoads, WingFlags};
+pub use rig_model::StaticLoad;

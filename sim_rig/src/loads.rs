@@ -533,13 +533,15 @@ mod tests {
     }
 
     fn added_mass_only(model: AddedMassModel) -> LoadModel {
-        let mut cfg = RigConfig::default();
-        cfg.truth = crate::config::TruthConfig {
-            added_mass: true,
-            added_mass_model: model,
-            ..crate::config::TruthConfig::quasi_steady_only()
+        let cfg = RigConfig {
+            truth: crate::config::TruthConfig {
+                quasi_steady: false,
+                added_mass: true,
+                added_mass_model: model,
+                ..crate::config::TruthConfig::quasi_steady_only()
+            },
+            ..RigConfig::default()
         };
-        cfg.truth.quasi_steady = false;
         LoadModel::new(&cfg).unwrap()
     }
 
@@ -572,7 +574,10 @@ mod tests {
         }
         let scale = rms.iter().cloned().fold(0.0, f64::max).sqrt();
         for i in 0..6 {
-            assert!(mean[i].abs() < 1e-6 * scale, "{i}: mean {mean:?}, rms scale {scale}");
+            assert!(
+                mean[i].abs() < 1e-6 * scale,
+                "{i}: mean {mean:?}, rms scale {scale}"
+            );
         }
         // The Sane & Dickinson form (no rotation of the normal) does not average out.
         let mut sd = added_mass_only(AddedMassModel::SaneDickinson);

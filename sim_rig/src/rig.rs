@@ -488,8 +488,10 @@ mod tests {
             })
             .unwrap();
         let mut first = None;
+        let mut actual = PerWing::<PerAngle<f64>>::default();
         for _ in 0..50 {
             let m = rig.step(&cmd, 1e-3).unwrap();
+            actual = PerWing::from_fn(|w| PerAngle::from_fn(|a| m.actual.get(w).get(a)[0]));
             let w = m.truth.total_sensor.to_array();
             assert!(
                 w.iter().any(|v| v.abs() > 1e-3),
@@ -499,6 +501,14 @@ mod tests {
             for i in 0..6 {
                 assert!((w[i] - f[i]).abs() < 1e-12);
             }
+        }
+        // The analytic static model of rig_model gives the same load at the rig's pose (the
+        // commanded one, quantised to a microstep).
+        let statics = rig_model::StaticLoad::new(rig.config()).unwrap();
+        let s = statics.static_load(&actual).to_array();
+        let f = first.unwrap();
+        for i in 0..6 {
+            assert!((s[i] - f[i]).abs() < 1e-12, "{s:?} vs {f:?}");
         }
         rig.sensor_mut().start_tare(10).unwrap();
         let mut last = None;
@@ -604,5 +614,181 @@ mod tests {
         assert!((m.actual.right.rotation[0] - 1.2).abs() < 1e-3);
         assert_eq!(m.lost_steps.right, 50);
         assert_eq!(m.lost_steps.left, 0);
+    }
+
+    fn closed_global() -> Wingbeat {
+        let mut wb =
+            kinematics::fit::periodic_closure(&kinematics::seed::global_wingbeat()).unwrap();
+        wb.frequency_hz = 0.26;
+        wb
+    }
+
+    fn angles(wb: &Wingbeat, t: f64) -> PerWing<PerAngle<f64>> {
+        PerWing::from_fn(|w| {
+            let s = wb.wing_state(w, t);
+            PerAngle::from_fn(|a| s.get(a)[0])
+        })
+    }
+
+    #[test]
+    fn static_model_removes_weight_and_buoyancy_over_a_wingbeat() {
+        // No fluid, a heavy wing: what remains after subtracting the static model pose by pose
+        // is the wing inertia, whose wingbeat mean is zero.
+        let mut cfg = RigConfig::default();
+        cfg.fluid.density_kg_m3 = 0.0;
+        cfg.wing.density_kg_m3 = 8000.0;
+        cfg.sensor = SensorConfig::ideal();
+        let statics = rig_model::StaticLoad::new(&cfg).unwrap();
+        let mut rig = Rig::new(cfg, 5).unwrap();
+        let map = rig.motor_map().clone();
+        let wb = closed_global();
+        rig.set_rest_pose(&angles(&wb, 0.0)).unwrap();
+        let dt = 1e-3;
+        let period = 1.0 / wb.frequency_hz;
+        let n = (2.0 * period / dt).round() as usize;
+        let (mut raw, mut residual, mut count) = ([0.0; 6], [0.0; 6], 0.0);
+        let mut peak: f64 = 0.0;
+        for k in 1..=n {
+            let t = k as f64 * dt;
+            let m = rig
+                .step(&map.commands(&angles(&wb, t)).unwrap(), dt)
+                .unwrap();
+            if t <= period {
+                continue;
+            }
+            let s = m.sensor.expect("1 kHz sensor at 1 kHz steps");
+            let pose = PerWing::from_fn(|w| PerAngle::from_fn(|a| m.actual.get(w).get(a)[0]));
+            let st = statics.static_load(&pose).to_array();
+            for i in 0..6 {
+                raw[i] += s.wrench[i];
+                residual[i] += s.wrench[i] - st[i];
+                peak = peak.max(st[i].abs());
+            }
+            count += 1.0;
+        }
+        assert!(peak > 1.0, "a heavy wing weighs: {peak}");
+        for i in 0..6 {
+            assert!(
+                (residual[i] / count).abs() < 2e-4 * peak,
+                "{i}: residual {:?}, raw {:?}, peak {peak}",
+                residual.map(|v| v / count),
+                raw.map(|v| v / count)
+            );
+        }
+    }
+
+    #[test]
+    fn truth_terms_sum_to_the_wrench_fed_to_the_sensor() {
+        let mut cfg = RigConfig::default();
+        cfg.truth.wagner_lag = true;
+        let mut rig = Rig::new(cfg, 2).unwrap();
+        let map = rig.motor_map().clone();
+        let wb = closed_global();
+        rig.set_rest_pose(&angles(&wb, 0.0)).unwrap();
+        let mut nonzero = [false; 6];
+        for k in 1..3000 {
+            let m = rig
+                .step(&map.commands(&angles(&wb, k as f64 * 1e-3)).unwrap(), 1e-3)
+                .unwrap();
+            let total = m.truth.total_sensor.to_array();
+            let mut sum = [0.0; 6];
+            for (j, term) in m.truth.parts_sensor.terms().iter().enumerate() {
+                let a = term.to_array();
+                nonzero[j] |= a.iter().any(|v| v.abs() > 1e-9);
+                for i in 0..6 {
+                    sum[i] += a[i];
+                }
+            }
+            let scale = total.iter().fold(1e-9f64, |s, v| s.max(v.abs()));
+            for i in 0..6 {
+                assert!(
+                    (sum[i] - total[i]).abs() < 1e-12 * scale,
+                    "{sum:?} vs {total:?}"
+                );
+            }
+        }
+        assert_eq!(
+            nonzero,
+            [true; 6],
+            "every term contributes: {:?}",
+            LoadParts::TERM_NAMES
+        );
+    }
+
+    #[test]
+    fn actuator_motion_is_smooth_and_conservative_loads_average_out() {
+        // The global wingbeat through the motor map: quantised stepper indices at 1 kHz and
+        // servo pulses at 50 Hz. A second difference of one microstep at 1 kHz would be
+        // ≈ 980 rad/s²; the actuators' own dynamics stay within a few times the wingbeat's own
+        // accelerations, their accelerations integrate to their rate changes, and the
+        // conservative loads (wing inertia, Kirchhoff added mass) average to zero.
+        let mut rig = Rig::new(RigConfig::default(), 4).unwrap();
+        let map = rig.motor_map().clone();
+        let wb = closed_global();
+        rig.set_rest_pose(&angles(&wb, 0.0)).unwrap();
+        let dt = 1e-3;
+        let period = 1.0 / wb.frequency_hz;
+        let n = (3.0 * period / dt).round() as usize;
+        let mut peak = [[0.0f64; 2]; 3];
+        let mut integral = [0.0f64; 3];
+        let mut rate0 = [f64::NAN; 3];
+        let mut rate1 = [0.0f64; 3];
+        let (mut mean, mut ms) = ([0.0f64; 12], [0.0f64; 12]);
+        let mut count = 0.0;
+        for k in 1..=n {
+            let t = k as f64 * dt;
+            let m = rig
+                .step(&map.commands(&angles(&wb, t)).unwrap(), dt)
+                .unwrap();
+            if t < period {
+                continue;
+            }
+            let want = wb.wing_state(Wing::Right, t);
+            for (i, a) in Angle::ALL.into_iter().enumerate() {
+                let s = m.actual.right.get(a);
+                peak[i][0] = peak[i][0].max(s[2].abs());
+                peak[i][1] = peak[i][1].max(want.get(a)[2].abs());
+                if rate0[i].is_nan() {
+                    rate0[i] = s[1];
+                } else {
+                    integral[i] += s[2] * dt;
+                }
+                rate1[i] = s[1];
+            }
+            let p = &m.truth.parts_sensor;
+            let v: Vec<f64> = p
+                .inertia
+                .to_array()
+                .into_iter()
+                .chain(p.added_mass.to_array())
+                .collect();
+            for i in 0..12 {
+                mean[i] += v[i];
+                ms[i] += v[i] * v[i];
+            }
+            count += 1.0;
+        }
+        for i in 0..3 {
+            assert!(
+                peak[i][0] < 8.0 * peak[i][1],
+                "angle {i}: peak acceleration {} vs wingbeat {}",
+                peak[i][0],
+                peak[i][1]
+            );
+            let d = rate1[i] - rate0[i];
+            assert!(
+                (integral[i] - d).abs() < 1e-9 * (1.0 + d.abs()),
+                "{i}: {} vs {d}",
+                integral[i]
+            );
+        }
+        for i in 0..12 {
+            let rms = (ms[i] / count).sqrt();
+            assert!(
+                (mean[i] / count).abs() < 5e-3 * rms.max(1e-3),
+                "{i}: mean {} rms {rms}",
+                mean[i] / count
+            );
+        }
     }
 }

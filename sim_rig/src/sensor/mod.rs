@@ -117,7 +117,8 @@ pub struct SensorSample {
     pub raw_gauges: [f64; 6],
     /// Gauge channel at (or beyond) the ADC range, or forced there by a fault.
     pub saturated: [bool; 6],
-    /// Output axis beyond the rated range of the calibration.
+    /// Output axis beyond the rated range of the calibration, judged on the whole (untared)
+    /// load on the transducer: a tare does not add capacity.
     pub over_range: [bool; 6],
     /// One or more samples were lost immediately before this one.
     pub dropped: bool,
@@ -608,12 +609,14 @@ impl ForceTorqueSensor {
         let tared: [f64; 6] = std::array::from_fn(|i| g[i] - self.tare_gauges[i]);
         let wv = self.c * Vector6::from_column_slice(&tared);
         let wrench: [f64; 6] = std::array::from_fn(|i| wv[i]);
+        // The rated range is the transducer's load capacity: it applies to the whole load on
+        // it (untared), not to the reading after a tare took a preload away.
+        let wa = self.c * Vector6::from_column_slice(&g);
+        let wabs: [f64; 6] = std::array::from_fn(|i| wa[i]);
         let over_range: [bool; 6] =
-            std::array::from_fn(|i| wrench[i].abs() > self.calibration.max[i]);
+            std::array::from_fn(|i| wabs[i].abs() > self.calibration.max[i]);
         let tare_in_progress = self.tare_acc.is_some();
         if let Some(acc) = &mut self.tare_acc {
-            let wa = self.c * Vector6::from_column_slice(&g);
-            let wabs: [f64; 6] = std::array::from_fn(|i| wa[i]);
             acc.add(tk, &g, &wabs, saturated.iter().any(|s| *s));
             if acc.n >= acc.target {
                 let r = acc.result();

@@ -535,3 +535,33 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn over_range_is_judged_on_the_untared_load() {
+    // A 100 N preload on Fz (rated ±120 N), tared away; then 30 N more: the reading is 30 N,
+    // but the transducer carries 130 N and must say so. Without the preload 30 N is in range.
+    let cfg = SensorConfig::ideal();
+    let mut s = ForceTorqueSensor::new(cfg.clone(), 3).unwrap();
+    let mut t = 0.0;
+    for k in 0..20 {
+        if k == 5 {
+            s.start_tare(5).unwrap();
+        }
+        t += 1e-3;
+        s.step([0.0, 0.0, 100.0, 0.0, 0.0, 0.0], t, 1e-3);
+    }
+    assert_eq!(s.last_tare().map(|r| r.n), Some(5));
+    let mut seen = 0;
+    for _ in 0..20 {
+        t += 1e-3;
+        if let Some(smp) = s.step([0.0, 0.0, 130.0, 0.0, 0.0, 0.0], t, 1e-3) {
+            assert!((smp.wrench[2] - 30.0).abs() < 1e-6, "{:?}", smp.wrench);
+            assert_eq!(smp.over_range, [false, false, true, false, false, false]);
+            seen += 1;
+        }
+    }
+    assert!(seen > 10);
+    let mut s = ForceTorqueSensor::new(cfg, 3).unwrap();
+    let samples = run(&mut s, 0.01, 1e-3, |_| [0.0, 0.0, 30.0, 0.0, 0.0, 0.0]);
+    assert!(samples.iter().all(|x| !x.over_range.iter().any(|o| *o)));
+}
