@@ -179,7 +179,7 @@ fn ros2_recording_is_read_by_rosbags_and_mcap() {
     assert_eq!(rb["counts"]["/robofly/joint_setpoints"], 10);
     assert_eq!(rb["counts"]["/robofly/actuator_setpoints"], 10);
     assert_eq!(rb["counts"]["/robofly/joint_states"], 1);
-    assert_eq!(rb["counts"]["/robofly/diagnostics"], 1);
+    assert_eq!(rb["counts"]["/diagnostics"], 1);
     assert_eq!(rb["counts"]["/clock"], 1);
     assert_eq!(
         rb["types"]["/robofly/wrench"],

@@ -204,7 +204,20 @@ fn a_live_writer_is_not_repaired_or_appended_to() {
         Err(RecordError::InUse(_))
     ));
     drop(w);
-    assert!(BagWriter::append(&dir).is_ok());
+    // Another test thread of this process may fork a child (it runs `ip`, `python`, …) at the
+    // moment the writer's file is open: the child holds a copy of the locked descriptor until
+    // its `exec` closes it (close-on-exec). That is the lock working, not a leak, so wait for
+    // the exec rather than fail on it.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(5);
+    loop {
+        match BagWriter::append(&dir) {
+            Ok(_) => break,
+            Err(RecordError::InUse(_)) if std::time::Instant::now() < deadline => {
+                std::thread::sleep(std::time::Duration::from_millis(5));
+            }
+            Err(e) => panic!("append after the writer is gone: {e}"),
+        }
+    }
 }
 
 #[test]

@@ -1172,7 +1172,8 @@ mod tests {
         let cfg = RigNodeConfig::default();
         let mut node = RigNode::new(&mut t, &mut backend, &cfg).unwrap();
         node.buffer.fault_latched = true;
-        let c = chunk(0, 1, 1_000_000);
+        // A stream that starts a second from now.
+        let c = chunk(node.now_ns + 1_000_000_000, 1, 1_000_000);
         node.accept_chunk(c.clone(), WriterId::default());
         assert_eq!((node.report.refused_chunks, node.motion), (1, Motion::Idle));
         let eos = JointTrajectory {
@@ -1186,5 +1187,18 @@ mod tests {
             (node.report.refused_chunks, node.motion),
             (1, Motion::Tracking)
         );
+    }
+
+    #[test]
+    fn a_real_time_stream_that_is_already_due_is_refused_and_latched() {
+        let bus = MemoryBus::new();
+        let mut t = MemoryTransport::on(&bus);
+        let mut backend = TrackingBackend::default();
+        let cfg = RigNodeConfig::default();
+        let mut node = RigNode::new(&mut t, &mut backend, &cfg).unwrap();
+        node.accept_chunk(chunk(node.now_ns - 500_000_000, 20, 1_000_000), WriterId::default());
+        assert_eq!(node.report.refused_chunks, 1);
+        assert!(node.buffer.fault_latched && node.buffer.is_empty());
+        assert!(matches!(node.motion, Motion::Stopping { .. }));
     }
 }
