@@ -334,6 +334,65 @@ pub enum ManeuverError {
         /// The value.
         value: f64,
     },
+    /// The requested strength lies beyond [`MAX_STRENGTH_FRACTION`] × the table's maximum:
+    /// the trend lines are fitted for the seed's range (up to 1.2 × max) and say nothing
+    /// about a maneuver many times stronger.
+    #[error(
+        "maneuver {maneuver}: requested {} is beyond ±{limit_fraction} × max (|{quantity}| ≤ \
+         {limit:.4e}; the trend lines hold for the seed's range, up to 1.2 × max)",
+        describe_strength(*.requested, .quantity, *.value)
+    )]
+    StrengthOutOfRange {
+        /// The maneuver.
+        maneuver: Maneuver,
+        /// The strength as requested.
+        requested: Strength,
+        /// F* or M*.
+        quantity: &'static str,
+        /// The requested F*/M* (dimensionless).
+        value: f64,
+        /// Largest |fraction| of the maximum accepted ([`MAX_STRENGTH_FRACTION`]).
+        limit_fraction: f64,
+        /// Largest |F*|/|M*| accepted: `limit_fraction × |range.max|`.
+        limit: f64,
+    },
+    /// The rig limits leave nothing of the requested deviation: even the smallest scale the
+    /// bisection resolves exceeds a limit, so the result would be the global wingbeat.
+    #[error(
+        "maneuver {}: the rig limits leave none of the requested deviation: {} wing {} \
+         exceeds its limit of {:.2}° at every scale down to {scale_tolerance:e} of the request \
+         (it peaks at {:.2}° at full strength)",
+        .maneuvers.join("+"), .hit.wing.name(), .hit.angle.name(),
+        .hit.limit_rad.to_degrees(), .hit.peak_rad.to_degrees()
+    )]
+    NothingLeftWithinLimits {
+        /// Names of the requested maneuvers.
+        maneuvers: Vec<&'static str>,
+        /// The binding limit, with the peak at full strength.
+        hit: LimitHit,
+        /// Smallest scale resolved by the bisection.
+        scale_tolerance: f64,
+    },
+    /// The generated wingbeat has a NaN or infinite coefficient.
+    #[error(
+        "maneuver {}: the generated {} wing {} {}stroke coefficient a{index} is not finite \
+         ({value})",
+        .maneuvers.join("+"), .wing.name(), .angle.name(), .stroke.name()
+    )]
+    NonFiniteWingbeat {
+        /// Names of the requested maneuvers.
+        maneuvers: Vec<&'static str>,
+        /// The wing.
+        wing: Wing,
+        /// The angle.
+        angle: Angle,
+        /// The stroke.
+        stroke: Stroke,
+        /// Index of the coefficient.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
     /// A symmetric maneuver was requested in the direction of the other table.
     #[error(
         "maneuver {maneuver}: {quantity} = {value} has the wrong sign (this table covers {quantity} of sign {direction:+}); use {other}"
@@ -359,13 +418,18 @@ pub enum ManeuverError {
         /// The maneuver.
         maneuver: Maneuver,
     },
-    /// The rig limits are not positive finite angles.
-    #[error("rig limit {name} = {value} rad is not a positive finite angle")]
+    /// A rig limit is not a finite angle in `(0, max]`.
+    #[error(
+        "rig limit {name} = {value} rad ({:.4}°) must be a finite angle in (0, {max:.4}] rad",
+        .value.to_degrees()
+    )]
     InvalidLimit {
         /// Which limit.
         name: &'static str,
         /// The value (rad).
         value: f64,
+        /// Largest admissible value (rad): π for the stroke, π/2 for the deviation.
+        max: f64,
     },
     /// Even the global wingbeat (zero deviation) exceeds the rig limits.
     #[error(
@@ -384,6 +448,11 @@ pub enum ManeuverError {
     Seed(#[from] SeedError),
 }
 
+/// Largest |strength| accepted by [`ManeuverModel::resolve`], as a multiple of the table's
+/// maximum |F*max| or |M*max|. The seed's series run to 1.2 × max; beyond twice the maximum the
+/// trend lines are extrapolated far outside the data they were fitted to.
+pub const MAX_STRENGTH_FRACTION: f64 = 2.0;
+
 /// Strength of one maneuver component.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Strength {
@@ -392,6 +461,34 @@ pub enum Strength {
     /// A fraction of the table's |F*max| in the maneuver's direction (1.0 = F*max; the seed's
     /// strongest wingbeat is `range.factor`). Negative fractions mirror asymmetric maneuvers.
     FractionOfMax(f64),
+}
+
+/// A number as a person would write it: plain for moderate magnitudes, `1e308` otherwise.
+fn compact(x: f64) -> String {
+    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+impl fmt::Display for Strength {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Strength::Value(v) => write!(f, "{} (absolute F*/M*)", compact(*v)),
+            Strength::FractionOfMax(x) => write!(f, "{} × max", compact(*x)),
+        }
+    }
+}
+
+/// `strength 1e308 × max (F* = -8.3270e303)` or `M* = 1e-2 (absolute)`.
+fn describe_strength(s: Strength, quantity: &str, value: f64) -> String {
+    match s {
+        Strength::FractionOfMax(x) => {
+            format!("strength {} × max ({quantity} = {value:.4e})", compact(x))
+        }
+        Strength::Value(v) => format!("{quantity} = {} (absolute)", compact(v)),
+    }
 }
 
 /// Which angles carry the deviation (§10.1).
@@ -456,13 +553,19 @@ impl RigLimits {
         }
     }
 
-    fn validate(&self) -> Result<(), ManeuverError> {
-        for (name, v) in [
-            ("stroke_max_rad", self.stroke_max_rad),
-            ("deviation_max_rad", self.deviation_max_rad),
+    /// Check both limits: finite, positive, |φ| at most π (180°) and |θ| at most π/2 (90°).
+    pub fn validate(&self) -> Result<(), ManeuverError> {
+        use std::f64::consts::{FRAC_PI_2, PI};
+        for (name, v, max) in [
+            ("stroke_max_rad", self.stroke_max_rad, PI),
+            ("deviation_max_rad", self.deviation_max_rad, FRAC_PI_2),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(ManeuverError::InvalidLimit { name, value: v });
+            if !(v.is_finite() && v > 0.0 && v <= max) {
+                return Err(ManeuverError::InvalidLimit {
+                    name,
+                    value: v,
+                    max,
+                });
             }
         }
         Ok(())
@@ -698,24 +801,38 @@ impl ManeuverModel {
         self.entries.iter().map(|e| e.source.clone()).collect()
     }
 
-    /// Resolve a strength to a signed F*/M* value.
+    /// Resolve a strength to a signed F*/M* value. NaN, infinite and strengths beyond
+    /// [`MAX_STRENGTH_FRACTION`] × |max| are errors naming the maneuver and the value.
     pub fn resolve(&self, m: Maneuver, s: Strength) -> Result<f64, ManeuverError> {
-        let v = match s {
-            Strength::Value(v) => v,
-            Strength::FractionOfMax(x) => {
-                if !x.is_finite() {
-                    return Err(ManeuverError::NonFinite {
-                        maneuver: m,
-                        value: x,
-                    });
-                }
-                x * self.table(m)?.range.max
-            }
+        let raw = match s {
+            Strength::Value(v) | Strength::FractionOfMax(v) => v,
         };
-        if !v.is_finite() {
+        if !raw.is_finite() {
             return Err(ManeuverError::NonFinite {
                 maneuver: m,
+                value: raw,
+            });
+        }
+        let max = self.table(m)?.range.max;
+        let v = match s {
+            Strength::Value(v) => v,
+            Strength::FractionOfMax(x) => x * max,
+        };
+        let limit = MAX_STRENGTH_FRACTION * max.abs();
+        // The fraction is compared directly as well: `x · max` can round back into range
+        // (or underflow) for absurd fractions of a tiny maximum.
+        let fraction_ok = match s {
+            Strength::FractionOfMax(x) => x.abs() <= MAX_STRENGTH_FRACTION,
+            Strength::Value(_) => true,
+        };
+        if !(fraction_ok && v.is_finite() && v.abs() <= limit) {
+            return Err(ManeuverError::StrengthOutOfRange {
+                maneuver: m,
+                requested: s,
+                quantity: m.quantity(),
                 value: v,
+                limit_fraction: MAX_STRENGTH_FRACTION,
+                limit,
             });
         }
         if m.symmetric() && v != 0.0 && v.signum() != m.direction() {
@@ -800,10 +917,21 @@ impl ManeuverModel {
                 Ok(wb)
             }
         };
+        let names = || req.components.iter().map(|(m, _)| m.name()).collect();
         let n = opts.samples_per_stroke.max(2);
         let mut scale = 1.0;
         let mut limited_by = None;
         let full = build(1.0)?;
+        if let Some((wing, angle, stroke, index, value)) = first_non_finite(&full) {
+            return Err(ManeuverError::NonFiniteWingbeat {
+                maneuvers: names(),
+                wing,
+                angle,
+                stroke,
+                index,
+                value,
+            });
+        }
         let wingbeat = match opts.limits {
             None => full,
             Some(lim) => {
@@ -819,10 +947,10 @@ impl ManeuverModel {
                         let (mut lo, mut hi) = (0.0f64, 1.0f64);
                         let mut best = base;
                         let mut binding = hit;
-                        let tol = if opts.scale_tolerance > 0.0 {
+                        let tol = if opts.scale_tolerance > 0.0 && opts.scale_tolerance < 0.5 {
                             opts.scale_tolerance
                         } else {
-                            1e-6
+                            GenerateOptions::default().scale_tolerance
                         };
                         while hi - lo > tol {
                             let mid = 0.5 * (lo + hi);
@@ -840,10 +968,20 @@ impl ManeuverModel {
                         }
                         // Report the constraint that binds at the applied scale, with its
                         // peak at the full (unscaled) request.
-                        limited_by = Some(LimitHit {
+                        let hit = LimitHit {
                             peak_rad: peak_abs(&full, binding.wing, binding.angle, n),
                             ..binding
-                        });
+                        };
+                        // No feasible scale above the tolerance: what is left is the global
+                        // wingbeat, not the maneuver asked for.
+                        if lo <= 0.0 {
+                            return Err(ManeuverError::NothingLeftWithinLimits {
+                                maneuvers: names(),
+                                hit,
+                                scale_tolerance: tol,
+                            });
+                        }
+                        limited_by = Some(hit);
                         scale = lo;
                         best
                     }
@@ -889,6 +1027,21 @@ impl ManeuverModel {
             })
             .collect()
     }
+}
+
+/// The first NaN or infinite coefficient of `wb`: wing, angle, stroke, index and value.
+fn first_non_finite(wb: &Wingbeat) -> Option<(Wing, Angle, Stroke, usize, f64)> {
+    for wing in Wing::BOTH {
+        for angle in Angle::ALL {
+            for stroke in [Stroke::Down, Stroke::Up] {
+                let c = wb.coeffs(wing, angle).get(stroke);
+                if let Some((i, &v)) = c.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                    return Some((wing, angle, stroke, i, v));
+                }
+            }
+        }
+    }
+    None
 }
 
 fn zero_like(wb: &Wingbeat) -> PerWing<WingCoeffs> {
@@ -1409,6 +1562,102 @@ mod tests {
             )
             .unwrap_err();
         assert!(matches!(e, ManeuverError::InvalidLimit { .. }));
+    }
+
+    #[test]
+    fn absurd_strengths_are_errors_naming_maneuver_and_value() {
+        let model = ManeuverModel::seed_default();
+        let gen_ = |m: Maneuver, s: Strength| {
+            model.generate(&ManeuverRequest::single(m, s), &GenerateOptions::default())
+        };
+        for s in [
+            Strength::FractionOfMax(1e308),
+            Strength::FractionOfMax(-1e308),
+            Strength::FractionOfMax(2.0001),
+            Strength::Value(-1e308),
+            Strength::Value(2.1 * -0.8327e-4),
+        ] {
+            let e = gen_(Maneuver::FzUp, s).expect_err("out of range");
+            assert!(
+                matches!(
+                    e,
+                    ManeuverError::StrengthOutOfRange {
+                        maneuver: Maneuver::FzUp,
+                        ..
+                    }
+                ),
+                "{s}: {e}"
+            );
+            let msg = e.to_string();
+            assert!(
+                msg.contains("maneuver fz_up") && msg.contains("F*"),
+                "{msg}"
+            );
+        }
+        let msg = gen_(Maneuver::FzUp, Strength::FractionOfMax(1e308))
+            .expect_err("1e308")
+            .to_string();
+        assert!(msg.contains("1e308"), "{msg}");
+        for v in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for s in [Strength::FractionOfMax(v), Strength::Value(v)] {
+                let e = gen_(Maneuver::Mx, s).expect_err("non-finite");
+                assert!(matches!(e, ManeuverError::NonFinite { .. }), "{e}");
+                assert!(e.to_string().contains("maneuver mx"), "{e}");
+            }
+        }
+        // The bound itself is accepted (and reduced by the rig limits where needed).
+        for m in Maneuver::ALL {
+            let g = gen_(m, Strength::FractionOfMax(MAX_STRENGTH_FRACTION))
+                .unwrap_or_else(|e| panic!("{m} at the bound: {e}"));
+            assert!(g.applied_scale > 0.0, "{m}");
+            assert_ne!(g.wingbeat, periodic_closure(&model.global).unwrap(), "{m}");
+        }
+    }
+
+    #[test]
+    fn limits_leaving_nothing_are_an_error_not_the_global_wingbeat() {
+        let model = ManeuverModel::seed_default();
+        // A stroke limit just above the global wingbeat's own peak: no scale of F_z up fits.
+        let global = model.global.clone();
+        let peak = Wing::BOTH
+            .iter()
+            .map(|&w| peak_abs(&global, w, Angle::Stroke, 512))
+            .fold(0.0, f64::max);
+        let opts = GenerateOptions {
+            limits: Some(RigLimits {
+                stroke_max_rad: peak * (1.0 + 1e-12),
+                ..RigLimits::default()
+            }),
+            ..raw()
+        };
+        let e = model
+            .generate(
+                &ManeuverRequest::single(Maneuver::FzUp, Strength::FractionOfMax(1.0)),
+                &opts,
+            )
+            .expect_err("nothing left");
+        assert!(
+            matches!(e, ManeuverError::NothingLeftWithinLimits { .. }),
+            "{e}"
+        );
+        let msg = e.to_string();
+        assert!(msg.contains("fz_up") && msg.contains("stroke"), "{msg}");
+        // Limits beyond a half turn (stroke) or a quarter turn (deviation) are refused.
+        for lim in [
+            RigLimits::from_degrees(181.0, 30.0),
+            RigLimits::from_degrees(90.0, 91.0),
+        ] {
+            let e = model
+                .generate(
+                    &ManeuverRequest::single(Maneuver::FzUp, Strength::FractionOfMax(0.5)),
+                    &GenerateOptions {
+                        limits: Some(lim),
+                        ..raw()
+                    },
+                )
+                .expect_err("limit out of range");
+            assert!(matches!(e, ManeuverError::InvalidLimit { .. }), "{e}");
+        }
     }
 
     #[test]
