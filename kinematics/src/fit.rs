@@ -171,6 +171,57 @@ pub enum FitError {
         /// This boundary (s).
         boundary_s: f64,
     },
+    /// A stroke boundary lies outside the sampled time span (by more than one mean sample
+    /// interval): the strokes next to it would be extrapolated, not fitted.
+    #[error(
+        "stroke boundary #{index} = {boundary_s} s lies outside the samples, {first_s} s to \
+         {last_s} s (tolerance one sample interval, {tolerance_s:e} s)"
+    )]
+    BoundaryOutsideData {
+        /// Index of the boundary (0-based).
+        index: usize,
+        /// The boundary (s).
+        boundary_s: f64,
+        /// First sample time (s).
+        first_s: f64,
+        /// Last sample time (s).
+        last_s: f64,
+        /// How far outside a boundary may lie (s): the mean sample interval.
+        tolerance_s: f64,
+    },
+    /// The fit produced a NaN or infinite coefficient: angles too large or strokes too short
+    /// for double precision.
+    #[error(
+        "{channel}: the fit gives a non-finite coefficient a{index} = {value} in piece #{piece} \
+         ({} stroke, {start_s} s to {end_s} s): the angles or the stroke durations are beyond \
+         what the fit can represent", stroke.name()
+    )]
+    NonFiniteFit {
+        /// The angle sequence.
+        channel: Channel,
+        /// Index of the piece (0-based; even = downstroke).
+        piece: usize,
+        /// Down- or upstroke.
+        stroke: Stroke,
+        /// Start of the piece (s).
+        start_s: f64,
+        /// End of the piece (s).
+        end_s: f64,
+        /// Index of the coefficient.
+        index: usize,
+        /// The value found.
+        value: f64,
+    },
+    /// The residual of the fit is NaN or infinite (angles too large for double precision).
+    #[error("{channel}: the {what} residual of the fit is not finite ({value})")]
+    NonFiniteResidual {
+        /// The angle sequence.
+        channel: Channel,
+        /// `"rms"` or `"max"`.
+        what: &'static str,
+        /// The value found.
+        value: f64,
+    },
     /// Fewer than `needed` stroke boundaries were given.
     #[error("{found} stroke boundaries given, at least {needed} needed")]
     TooFewBoundaries {
@@ -344,6 +395,28 @@ impl FitError {
             },
             FitError::Singular { what } => FitError::Singular {
                 what: format!("{ch}: {what}"),
+            },
+            FitError::NonFiniteFit {
+                piece,
+                stroke,
+                start_s,
+                end_s,
+                index,
+                value,
+                ..
+            } => FitError::NonFiniteFit {
+                channel: ch,
+                piece,
+                stroke,
+                start_s,
+                end_s,
+                index,
+                value,
+            },
+            FitError::NonFiniteResidual { what, value, .. } => FitError::NonFiniteResidual {
+                channel: ch,
+                what,
+                value,
             },
             other => other,
         }
@@ -727,6 +800,30 @@ fn check_boundaries(boundaries_s: &[f64], needed: usize) -> Result<(), FitError>
     Ok(())
 }
 
+/// Every boundary within the sampled span, give or take one mean sample interval.
+fn check_boundaries_in_data(times_s: &[f64], boundaries_s: &[f64]) -> Result<(), FitError> {
+    let (Some(&first_s), Some(&last_s)) = (times_s.first(), times_s.last()) else {
+        return Ok(()); // no samples: every piece reports too few samples
+    };
+    let tolerance_s = if times_s.len() > 1 {
+        (last_s - first_s) / (times_s.len() - 1) as f64
+    } else {
+        0.0
+    };
+    for (index, &b) in boundaries_s.iter().enumerate() {
+        if b < first_s - tolerance_s || b > last_s + tolerance_s {
+            return Err(FitError::BoundaryOutsideData {
+                index,
+                boundary_s: b,
+                first_s,
+                last_s,
+                tolerance_s,
+            });
+        }
+    }
+    Ok(())
+}
+
 fn check_continuity(k: usize) -> Result<(), FitError> {
     if k > MAX_DERIVATIVE {
         return Err(FitError::ContinuityOutOfRange {
@@ -769,6 +866,7 @@ pub fn fit_sequence(
 ) -> Result<SequenceFit, FitError> {
     check_times(Channel::default(), times_s)?;
     check_boundaries(boundaries_s, 2)?;
+    check_boundaries_in_data(times_s, boundaries_s)?;
     check_continuity(opts.continuity)?;
     fit_checked(times_s, angles_rad, boundaries_s, order, opts)
 }
@@ -907,6 +1005,19 @@ fn fit_checked(
             coeffs: c.as_slice().to_vec(),
         })
         .collect();
+    for (piece, sp) in out.iter().enumerate() {
+        if let Some((index, &value)) = sp.coeffs.iter().enumerate().find(|(_, c)| !c.is_finite()) {
+            return Err(FitError::NonFiniteFit {
+                channel: ch,
+                piece,
+                stroke: sp.stroke,
+                start_s: sp.start_s,
+                end_s: sp.end_s,
+                index,
+                value,
+            });
+        }
+    }
     // Residuals over the samples used.
     let (mut ss, mut maxr, mut used) = (0.0, 0.0f64, 0usize);
     for (p, r) in rows.iter().enumerate() {
@@ -920,6 +1031,20 @@ fn fit_checked(
             used += 1;
         }
     }
+    let rms = if used > 0 {
+        (ss / used as f64).sqrt()
+    } else {
+        0.0
+    };
+    for (what, value) in [("rms", rms), ("max", maxr)] {
+        if !value.is_finite() {
+            return Err(FitError::NonFiniteResidual {
+                channel: ch,
+                what,
+                value,
+            });
+        }
+    }
     let mut jump = [0.0; N_DERIVS];
     for w in out.windows(2) {
         let a = w[0].eval_x(1.0);
@@ -930,11 +1055,7 @@ fn fit_checked(
     }
     Ok(SequenceFit {
         pieces: out,
-        rms_residual_rad: if used > 0 {
-            (ss / used as f64).sqrt()
-        } else {
-            0.0
-        },
+        rms_residual_rad: rms,
         max_residual_rad: maxr,
         samples_used: used,
         samples_before: before,
@@ -979,6 +1100,7 @@ pub fn fit_wingbeats(
 ) -> Result<WingbeatFit, FitError> {
     check_times(Channel::default(), samples.times_s)?;
     check_boundaries(boundaries_s, 3)?;
+    check_boundaries_in_data(samples.times_s, boundaries_s)?;
     check_continuity(opts.continuity)?;
     let mut fits: PerWing<PerAngle<Option<SequenceFit>>> = PerWing::default();
     for wing in Wing::BOTH {
@@ -1008,6 +1130,16 @@ pub fn fit_wingbeats(
             boundaries_s[2 * j + 2],
         );
         let f = 1.0 / (b2 - b0);
+        if !(f.is_finite() && f > 0.0) {
+            return Err(FitError::InvalidFrequency {
+                wingbeat: j,
+                value: f,
+            });
+        }
+        let down_up = (b1 - b0) * f;
+        if !(down_up > 0.0 && down_up < 1.0) {
+            return Err(FitError::InvalidDownUp { value: down_up });
+        }
         let wings = PerWing::from_fn(|w| {
             PerAngle::from_fn(|a| {
                 let s = sequences.get(w).get(a);
@@ -1019,7 +1151,7 @@ pub fn fit_wingbeats(
         });
         wingbeats.push(Wingbeat {
             wings,
-            down_up: (b1 - b0) * f,
+            down_up,
             frequency_hz: f,
         });
         starts_s.push(b0);
@@ -1614,6 +1746,66 @@ mod tests {
     use super::*;
     use crate::legendre::basis_with_derivatives;
     use proptest::prelude::*;
+
+    /// 400 samples of a smooth angle over two wingbeats of 10 ms each.
+    fn two_wingbeats(amplitude: f64) -> (Vec<f64>, Vec<f64>) {
+        let t: Vec<f64> = (0..400).map(|i| i as f64 * 5e-5).collect();
+        let y = t
+            .iter()
+            .map(|t| amplitude * (2.0 * std::f64::consts::PI * 100.0 * t).cos())
+            .collect();
+        (t, y)
+    }
+
+    #[test]
+    fn boundaries_outside_the_samples_are_refused() {
+        let (t, y) = two_wingbeats(1.0);
+        let ok = [0.0, 0.0055, 0.01, 0.0155, 0.01995];
+        fit_sequence(&t, &y, &ok, 10, &FitOptions::default()).expect("inside");
+        // Half a sample interval beyond the last sample is within the tolerance.
+        let edge = [0.0, 0.0055, 0.01, 0.0155, 0.019975];
+        fit_sequence(&t, &y, &edge, 10, &FitOptions::default()).expect("within a sample");
+        for (bad, index) in [
+            ([0.0, 0.0055, 0.01, 0.0155, 0.05], 4),
+            ([-0.01, 0.0055, 0.01, 0.0155, 0.019], 0),
+        ] {
+            let e = fit_sequence(&t, &y, &bad, 10, &FitOptions::default()).expect_err("outside");
+            assert!(
+                matches!(e, FitError::BoundaryOutsideData { index: i, .. } if i == index),
+                "{e}"
+            );
+            assert!(e.to_string().contains("outside the samples"), "{e}");
+        }
+    }
+
+    #[test]
+    fn a_fit_that_overflows_is_an_error_not_nan_coefficients() {
+        // Finite, but so large that the least squares overflow.
+        let (t, y) = two_wingbeats(1e300);
+        let b = [0.0, 0.0055, 0.01, 0.0155, 0.01995];
+        let e = fit_sequence(&t, &y, &b, 10, &FitOptions::default()).expect_err("overflow");
+        assert!(
+            matches!(
+                e,
+                FitError::NonFiniteFit { .. }
+                    | FitError::NonFiniteResidual { .. }
+                    | FitError::Singular { .. }
+            ),
+            "{e}"
+        );
+        let samples = WingSamples {
+            times_s: &t,
+            angles_rad: PerWing::from_fn(|_| PerAngle::from_fn(|_| y.as_slice())),
+        };
+        let e = fit_wingbeats(
+            &samples,
+            &b,
+            PerAngle::from_fn(|_| 10),
+            &FitOptions::default(),
+        )
+        .expect_err("overflow");
+        assert!(e.to_string().contains("left wing stroke"), "{e}");
+    }
 
     /// Dense restricted least squares with explicit inverses, as printed in the seed
     /// (`printed = true`: `(R·XᵀX·Rᵀ)⁻¹`) or corrected (`(R·(XᵀX)⁻¹·Rᵀ)⁻¹`).

@@ -100,6 +100,7 @@ pub fn rot_z(a: f64) -> Matrix3<f64> {
 
 /// The stroke plane: a fixed tilt of the stroke-plane frame about the body `y` axis.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct StrokePlane {
     /// Stroke-plane angle β (rad); the seed's −55° is [`SEED_STROKE_PLANE_ANGLE_RAD`].
     pub angle_rad: f64,
@@ -134,6 +135,7 @@ impl StrokePlane {
 
 /// Where the wings attach to the body and how the stroke plane is tilted.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct BodyGeometry {
     /// The stroke plane (tilt about body `y`).
     pub stroke_plane: StrokePlane,

@@ -39,6 +39,7 @@ pub const SEED_PER_SI: f64 = 1e-3;
 
 /// Mass, frequency and length scales of the non-dimensionalisation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct NondimScales {
     /// Fly mass `m_fly` (kg).
     pub mass_kg: f64,

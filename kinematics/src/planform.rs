@@ -84,6 +84,14 @@ pub enum PlanformError {
         /// What is wrong.
         reason: String,
     },
+    /// The number of blade elements is outside `1..=MAX_BLADE_ELEMENTS`.
+    #[error("n_elements = {value} must be in 1..={max} blade elements per wing")]
+    ElementCount {
+        /// The number asked for.
+        value: usize,
+        /// Largest accepted ([`MAX_BLADE_ELEMENTS`]).
+        max: usize,
+    },
     /// A scalar parameter is out of range.
     #[error("planform parameter {name} = {value} is out of range ({limit})")]
     Parameter {
@@ -95,6 +103,11 @@ pub enum PlanformError {
         limit: &'static str,
     },
 }
+
+/// Most blade elements per wing accepted by [`Planform::blade_elements`]. The loads converge
+/// long before (50 elements agree with 1000 to ~1e-4); the bound keeps a typo from allocating
+/// gigabytes or running for hours.
+pub const MAX_BLADE_ELEMENTS: usize = 10_000;
 
 /// Fly mass of the seed, Drosophila hydei average (§4.1), kg.
 pub const FLY_MASS_KG: f64 = 1.85e-6;
@@ -119,7 +132,7 @@ pub fn fly_wing_area_from_mass_relation_m2() -> f64 {
 
 /// The chord distribution along the span, `s` from the wing root.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum ChordShape {
     /// Beta-distribution planform with exponents `p, q > 0` scaled to the planform's area.
     Beta {
@@ -134,6 +147,7 @@ pub enum ChordShape {
 
 /// A wing planform.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Planform {
     /// Wing length `R`, root to tip (m).
     pub length_m: f64,
@@ -147,6 +161,7 @@ pub struct Planform {
 
 /// One blade element (spanwise strip).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct BladeElement {
     /// Distance of the element centre from the joint along the span (m).
     pub radius_m: f64,
@@ -440,12 +455,13 @@ impl Planform {
     /// `n` equal-width blade elements over the wing, element chord = mean chord over the
     /// element (so `Σ c Δr = S` exactly), element radius = element centre measured from the
     /// joint (`r₀ + s`).
+    ///
+    /// `n` must lie in `1..=`[`MAX_BLADE_ELEMENTS`] ([`PlanformError::ElementCount`]).
     pub fn blade_elements(&self, n: usize) -> Result<Vec<BladeElement>, PlanformError> {
-        if n == 0 {
-            return Err(PlanformError::Parameter {
-                name: "n_elements",
-                value: 0.0,
-                limit: "≥ 1",
+        if !(1..=MAX_BLADE_ELEMENTS).contains(&n) {
+            return Err(PlanformError::ElementCount {
+                value: n,
+                max: MAX_BLADE_ELEMENTS,
             });
         }
         let ds = self.length_m / n as f64;
@@ -620,5 +636,23 @@ mod tests {
         assert!(Planform::beta_matched(1.0, 1.0, 0.95).is_err());
         assert!(Planform::beta_matched(-1.0, 1.0, 0.4).is_err());
         assert!(Planform::fly().blade_elements(0).is_err());
+        let e = Planform::fly()
+            .blade_elements(1_000_000_000)
+            .expect_err("1e9 elements");
+        assert_eq!(
+            e,
+            PlanformError::ElementCount {
+                value: 1_000_000_000,
+                max: MAX_BLADE_ELEMENTS
+            }
+        );
+        assert!(e.to_string().contains("n_elements = 1000000000"), "{e}");
+        assert_eq!(
+            Planform::fly()
+                .blade_elements(MAX_BLADE_ELEMENTS)
+                .expect("the maximum is accepted")
+                .len(),
+            MAX_BLADE_ELEMENTS
+        );
     }
 }

@@ -85,7 +85,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::frames::{BodyGeometry, WingPose, wing_pose};
-use crate::planform::{BladeElement, Planform, PlanformError};
+use crate::planform::{BladeElement, MAX_BLADE_ELEMENTS, Planform, PlanformError};
 use crate::wingbeat::{PerWing, Wing, WingState, Wingbeat};
 
 /// Air density used by the seed's RoboFly scaling (§3.2, 25 °C), kg/m³.
@@ -101,6 +101,16 @@ pub enum QsError {
     /// The planform is invalid.
     #[error("planform: {0}")]
     Planform(#[from] PlanformError),
+    /// `n_elements` is outside `1..=`[`MAX_BLADE_ELEMENTS`].
+    #[error(
+        "quasi-steady parameter n_elements = {value} must be in 1..={max} blade elements per wing"
+    )]
+    ElementCount {
+        /// The number asked for.
+        value: usize,
+        /// Largest accepted.
+        max: usize,
+    },
     /// A scalar parameter is out of range.
     #[error("quasi-steady parameter {name} = {value} is out of range ({limit})")]
     Parameter {
@@ -118,6 +128,7 @@ pub enum QsError {
 /// (The seed prints them with α in degrees: the slopes are the same, phases are in degrees
 /// there.)
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ForceCoefficients {
     /// Lift offset (–).
     pub cl0: f64,
@@ -249,12 +260,13 @@ pub enum RotationalRate {
 
 /// Configuration of a [`QsModel`]. SI units.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct QsConfig {
     /// Fluid density ρ (kg/m³).
     pub fluid_density_kg_m3: f64,
     /// Planform of each wing (the left wing is the mirror image).
     pub planform: Planform,
-    /// Number of blade elements per wing.
+    /// Number of blade elements per wing, `1..=`[`MAX_BLADE_ELEMENTS`].
     pub n_elements: usize,
     /// Rotational-force coefficient `C_rot` (–).
     pub c_rot: f64,
@@ -312,6 +324,7 @@ impl QsConfig {
 
 /// Motion of the body relative to the still fluid, in stroke-plane coordinates.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct BodyMotion {
     /// Velocity of the body origin (m/s), stroke-plane coordinates.
     pub velocity_m_s: Vector3<f64>,
@@ -329,6 +342,7 @@ impl BodyMotion {
 
 /// A force and a moment.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Loads {
     /// Force (N).
     pub force_n: Vector3<f64>,
@@ -583,6 +597,12 @@ impl QsModel {
             true,
             "finite",
         )?;
+        if !(1..=MAX_BLADE_ELEMENTS).contains(&config.n_elements) {
+            return Err(QsError::ElementCount {
+                value: config.n_elements,
+                max: MAX_BLADE_ELEMENTS,
+            });
+        }
         let elements = config.planform.blade_elements(config.n_elements)?;
         let rho = config.fluid_density_kg_m3;
         let radius: Vec<f64> = elements.iter().map(|e| e.radius_m).collect();
@@ -952,6 +972,27 @@ mod tests {
     use crate::wingbeat::{PerAngle, StrokeCoeffs};
     use approx::assert_relative_eq;
     use proptest::prelude::*;
+
+    #[test]
+    fn element_count_is_bounded_and_named() {
+        for n in [0, MAX_BLADE_ELEMENTS + 1, 1_000_000_000] {
+            let cfg = QsConfig {
+                n_elements: n,
+                ..QsConfig::fly()
+            };
+            let Err(e) = QsModel::new(cfg) else {
+                panic!("{n} elements accepted");
+            };
+            assert_eq!(
+                e,
+                QsError::ElementCount {
+                    value: n,
+                    max: MAX_BLADE_ELEMENTS
+                }
+            );
+            assert!(e.to_string().contains(&format!("n_elements = {n}")), "{e}");
+        }
+    }
 
     /// A smooth wingbeat with all three angles moving, `down_up` 0.5, `f` Hz.
     fn test_wingbeat(f: f64) -> Wingbeat {

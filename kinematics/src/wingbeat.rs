@@ -119,6 +119,7 @@ impl Stroke {
 
 /// A value per angle (φ, θ, η).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PerAngle<T> {
     /// Stroke angle φ.
     pub stroke: T,
@@ -165,6 +166,7 @@ impl<T> PerAngle<T> {
 
 /// A value per wing.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PerWing<T> {
     /// Left wing.
     pub left: T,
@@ -198,6 +200,7 @@ impl<T> PerWing<T> {
 
 /// Legendre coefficients of one angle over one wingbeat (radians).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct StrokeCoeffs {
     /// Downstroke coefficients `a₀ … a_N` (rad).
     pub down: Vec<f64>,
@@ -230,6 +233,7 @@ pub type WingState = PerAngle<Derivs>;
 
 /// A full wingbeat: both wings, three angles each, down- and upstroke coefficient vectors.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Wingbeat {
     /// Per wing, per angle, the Legendre coefficients (rad).
     pub wings: PerWing<WingCoeffs>,
@@ -419,6 +423,29 @@ fn eval_piece(coeffs: &[f64], x: f64, dxdt: f64) -> Derivs {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    #[test]
+    fn unknown_keys_are_refused_at_every_level() {
+        let wb = Wingbeat::sinusoidal(1.0, 0.6);
+        let json = serde_json::to_value(&wb).expect("json");
+        let back: Wingbeat = serde_json::from_value(json.clone()).expect("round trip");
+        assert_eq!(back, wb);
+        for path in [
+            &[][..],
+            &["wings"][..],
+            &["wings", "left"][..],
+            &["wings", "left", "stroke"][..],
+        ] {
+            let mut v = json.clone();
+            let mut node = &mut v;
+            for k in path {
+                node = &mut node[*k];
+            }
+            node["bogus"] = serde_json::json!(1);
+            let e = serde_json::from_value::<Wingbeat>(v).expect_err("unknown key");
+            assert!(e.to_string().contains("bogus"), "{path:?}: {e}");
+        }
+    }
 
     #[test]
     fn domain_map_and_chain_rule() {
