@@ -3,6 +3,122 @@
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use kinematics::fit::MAX_ORDER;
+use kinematics::planform::MAX_BLADE_ELEMENTS;
+
+use crate::sweep::config::{MAX_ROBOT_FREQUENCY_HZ, MIN_ROBOT_FREQUENCY_HZ};
+
+/// Most samples per wingbeat of `--samples` (`maneuver`, `predict`, `validate-seed`): every
+/// sample is held in memory (a few hundred bytes each), so 10⁶ samples stay well below 1 GB.
+pub const MAX_SAMPLES: usize = 1_000_000;
+/// Lowest fly wingbeat frequency of `--fly-frequency-hz` (Hz).
+pub const MIN_FLY_FREQUENCY_HZ: f64 = 1.0;
+/// Highest fly wingbeat frequency of `--fly-frequency-hz` (Hz); the fastest insects beat at
+/// about 1 kHz.
+pub const MAX_FLY_FREQUENCY_HZ: f64 = 2000.0;
+/// Largest rig limit of |φ| (`--max-stroke-deg`, degrees).
+pub const MAX_STROKE_LIMIT_DEG: f64 = 180.0;
+/// Largest rig limit of |θ| (`--max-deviation-deg`, degrees).
+pub const MAX_DEVIATION_LIMIT_DEG: f64 = 90.0;
+
+/// A whole number in `min..=max`; the message names the unit and the range. Values beyond
+/// `u128` are reported as out of range too, never wrapped.
+fn count_in(s: &str, min: usize, max: usize, unit: &str) -> Result<usize, String> {
+    let t = s.trim();
+    let out_of_range = || format!("{t} {unit} is out of range: use {min}..={max}");
+    if !t.is_empty() && t.bytes().all(|b| b.is_ascii_digit()) {
+        let v: u128 = t.parse().map_err(|_| out_of_range())?;
+        return usize::try_from(v)
+            .ok()
+            .filter(|v| (min..=max).contains(v))
+            .ok_or_else(out_of_range);
+    }
+    Err(format!(
+        "`{t}` is not a whole number of {unit} (use {min}..={max})"
+    ))
+}
+
+/// A finite number in `[min, max]` (`(min, max]` when `min_exclusive`); the message names the
+/// unit and the range.
+fn number_in(s: &str, min: f64, max: f64, min_exclusive: bool, unit: &str) -> Result<f64, String> {
+    let t = s.trim();
+    let v: f64 = t
+        .parse()
+        .map_err(|_| format!("`{t}` is not a number ({unit})"))?;
+    let above_min = if min_exclusive { v > min } else { v >= min };
+    if v.is_finite() && above_min && v <= max {
+        Ok(v)
+    } else {
+        let open = if min_exclusive { '(' } else { '[' };
+        Err(format!(
+            "{v} {unit} is out of range: use a finite value in {open}{min}, {max}]"
+        ))
+    }
+}
+
+/// `--samples` of `maneuver` and `predict`.
+fn samples_per_wingbeat(s: &str) -> Result<usize, String> {
+    count_in(s, 2, MAX_SAMPLES, "samples per wingbeat")
+}
+
+/// `--samples` of `validate-seed` (the angle-of-attack averages need at least 10).
+fn validation_samples(s: &str) -> Result<usize, String> {
+    count_in(s, 10, MAX_SAMPLES, "samples per wingbeat")
+}
+
+/// `--elements`.
+fn blade_elements(s: &str) -> Result<usize, String> {
+    count_in(s, 1, MAX_BLADE_ELEMENTS, "blade elements per wing")
+}
+
+/// One entry of `--orders`.
+fn polynomial_order(s: &str) -> Result<usize, String> {
+    count_in(s, 1, MAX_ORDER, "(polynomial order)")
+}
+
+/// One entry of `--boundaries`.
+fn boundary_time(s: &str) -> Result<f64, String> {
+    number_in(s, -1e9, 1e9, false, "s (stroke boundary)")
+}
+
+/// `--max-stroke-deg`.
+fn stroke_limit_deg(s: &str) -> Result<f64, String> {
+    number_in(s, 0.0, MAX_STROKE_LIMIT_DEG, true, "degrees (|φ| limit)")
+}
+
+/// `--max-deviation-deg`.
+fn deviation_limit_deg(s: &str) -> Result<f64, String> {
+    number_in(s, 0.0, MAX_DEVIATION_LIMIT_DEG, true, "degrees (|θ| limit)")
+}
+
+/// `--robot-frequency-hz`.
+fn robot_frequency_hz(s: &str) -> Result<f64, String> {
+    number_in(
+        s,
+        MIN_ROBOT_FREQUENCY_HZ,
+        MAX_ROBOT_FREQUENCY_HZ,
+        false,
+        "Hz (robot frequency; the RoboFly beats at about 0.26 Hz)",
+    )
+}
+
+/// `--fly-frequency-hz`.
+fn fly_frequency_hz(s: &str) -> Result<f64, String> {
+    number_in(
+        s,
+        MIN_FLY_FREQUENCY_HZ,
+        MAX_FLY_FREQUENCY_HZ,
+        false,
+        "Hz (fly wingbeat frequency; the seed's fly beats at 189 Hz)",
+    )
+}
+
+/// `--log`: a filter that `tracing_subscriber::EnvFilter` accepts (not silently replaced).
+fn log_filter(s: &str) -> Result<String, String> {
+    tracing_subscriber::EnvFilter::try_new(s)
+        .map(|_| s.to_string())
+        .map_err(|e| format!("`{s}` is not a log filter: {e}"))
+}
 
 /// Drive the RoboFly (or its simulator): maneuver wingbeats, quasi-steady predictions,
 /// dynamic scaling, fits of recorded kinematics, and validation against the seed thesis.
@@ -15,7 +131,8 @@ pub struct Cli {
         long,
         global = true,
         env = "ROBOFLY_LOG",
-        default_value = "warn,rustdds=off,ros2_client::service::wrappers=error"
+        default_value = "warn,rustdds=off,ros2_client::service::wrappers=error",
+        value_parser = log_filter
     )]
     pub log: String,
     /// The command to run.
@@ -111,11 +228,12 @@ pub struct WingbeatSource {
     /// Apply the deviation to one angle only (the seed's §10.1 contribution runs).
     #[arg(long, value_enum, default_value_t = VariantChoice::All)]
     pub variant: VariantChoice,
-    /// Rig limit of |φ| (degrees); a maneuver exceeding it is scaled down, not clipped.
-    #[arg(long, default_value_t = 90.0)]
+    /// Rig limit of |φ| (degrees, in (0, 180]); a maneuver exceeding it is scaled down, not
+    /// clipped.
+    #[arg(long, default_value_t = 90.0, value_parser = stroke_limit_deg)]
     pub max_stroke_deg: f64,
-    /// Rig limit of |θ| (degrees).
-    #[arg(long, default_value_t = 30.0)]
+    /// Rig limit of |θ| (degrees, in (0, 90]).
+    #[arg(long, default_value_t = 30.0, value_parser = deviation_limit_deg)]
     pub max_deviation_deg: f64,
 }
 
@@ -128,8 +246,8 @@ pub struct ManeuverArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = WingbeatFormat::Toml)]
     pub format: WingbeatFormat,
-    /// Samples per wingbeat for `--format csv`.
-    #[arg(long, default_value_t = 200)]
+    /// Samples per wingbeat for `--format csv` (2 to 1 000 000).
+    #[arg(long, default_value_t = 200, value_parser = samples_per_wingbeat)]
     pub samples: usize,
     /// Output file (default: standard output).
     #[arg(long, short)]
@@ -154,11 +272,11 @@ pub struct PredictArgs {
     /// Fly or robot scale.
     #[arg(long, value_enum, default_value_t = ScaleChoice::Fly)]
     pub scale: ScaleChoice,
-    /// Samples per wingbeat.
-    #[arg(long, default_value_t = 1000)]
+    /// Samples per wingbeat (2 to 1 000 000).
+    #[arg(long, default_value_t = 1000, value_parser = samples_per_wingbeat)]
     pub samples: usize,
-    /// Blade elements per wing.
-    #[arg(long, default_value_t = 50)]
+    /// Blade elements per wing (1 to 10 000).
+    #[arg(long, default_value_t = 50, value_parser = blade_elements)]
     pub elements: usize,
     /// Translational force only (leave out the rotational term).
     #[arg(long)]
@@ -174,11 +292,11 @@ pub struct PredictArgs {
 /// `robofly scale`.
 #[derive(Debug, Args)]
 pub struct ScaleArgs {
-    /// Robot operating frequency (Hz); default: the Reynolds-matched frequency.
-    #[arg(long)]
+    /// Robot operating frequency (Hz, 0.01 to 10); default: the Reynolds-matched frequency.
+    #[arg(long, value_parser = robot_frequency_hz)]
     pub robot_frequency_hz: Option<f64>,
-    /// Fly wingbeat frequency (Hz).
-    #[arg(long, default_value_t = 189.0)]
+    /// Fly wingbeat frequency (Hz, 1 to 2000).
+    #[arg(long, default_value_t = 189.0, value_parser = fly_frequency_hz)]
     pub fly_frequency_hz: f64,
     /// Print JSON instead of a table.
     #[arg(long)]
@@ -193,10 +311,15 @@ pub struct FitArgs {
     pub input: PathBuf,
     /// Times (s) of the stroke reversals, comma separated, starting with the start of the
     /// first downstroke; alternately start of upstroke and start of downstroke.
-    #[arg(long, value_delimiter = ',', required = true)]
+    #[arg(long, value_delimiter = ',', required = true, value_parser = boundary_time)]
     pub boundaries: Vec<f64>,
-    /// Polynomial order of φ, θ, η.
-    #[arg(long, value_delimiter = ',', default_values_t = [10usize, 12, 14])]
+    /// Polynomial order of φ, θ, η (each at most 30).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_values_t = [10usize, 12, 14],
+        value_parser = polynomial_order
+    )]
     pub orders: Vec<usize>,
     /// Also write the weighted average of the fitted wingbeats, periodically closed.
     #[arg(long)]
@@ -215,10 +338,58 @@ pub struct ValidateSeedArgs {
     /// Write the report as Markdown to this file as well (e.g. docs/validation.md).
     #[arg(long, value_name = "FILE")]
     pub markdown: Option<PathBuf>,
-    /// Samples per wingbeat.
-    #[arg(long, default_value_t = 1000)]
+    /// Samples per wingbeat (10 to 1 000 000).
+    #[arg(long, default_value_t = 1000, value_parser = validation_samples)]
     pub samples: usize,
-    /// Blade elements per wing.
-    #[arg(long, default_value_t = 50)]
+    /// Blade elements per wing (1 to 10 000).
+    #[arg(long, default_value_t = 50, value_parser = blade_elements)]
     pub elements: usize,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_name_the_unit_and_range() {
+        assert_eq!(samples_per_wingbeat("200"), Ok(200));
+        let e = samples_per_wingbeat("18446744073709551615").expect_err("2^64 - 1");
+        assert!(
+            e.contains("18446744073709551615 samples per wingbeat") && e.contains("2..=1000000"),
+            "{e}"
+        );
+        let e = samples_per_wingbeat("340282366920938463463374607431768211456").expect_err("2^128");
+        assert!(e.contains("out of range"), "{e}");
+        assert!(samples_per_wingbeat("1").is_err());
+        assert!(
+            samples_per_wingbeat("-3")
+                .expect_err("negative")
+                .contains("whole number")
+        );
+        assert!(
+            blade_elements("1000000000")
+                .expect_err("1e9")
+                .contains("blade elements")
+        );
+        assert!(polynomial_order("31").is_err());
+    }
+
+    #[test]
+    fn numbers_must_be_finite_and_in_range() {
+        assert_eq!(stroke_limit_deg("90"), Ok(90.0));
+        for bad in ["0", "nan", "inf", "1e308", "-1", "abc"] {
+            let e = stroke_limit_deg(bad).expect_err(bad);
+            assert!(e.contains("degrees"), "{bad}: {e}");
+        }
+        let e = robot_frequency_hz("1e-9").expect_err("1e-9 Hz");
+        assert!(e.contains("Hz") && e.contains("[0.01, 10]"), "{e}");
+        assert!(fly_frequency_hz("NaN").is_err());
+        assert!(boundary_time("inf").is_err());
+    }
+
+    #[test]
+    fn cli_is_consistent() {
+        use clap::CommandFactory;
+        Cli::command().debug_assert();
+    }
 }

@@ -74,16 +74,30 @@ impl WingbeatFile {
     }
 }
 
-/// Check a wingbeat read from `path`: finite positive frequency, `down_up` in (0, 1),
-/// non-empty finite coefficients.
+/// Lowest wingbeat frequency of a coefficient file (Hz): well below the RoboFly's 0.26 Hz.
+pub const MIN_FREQUENCY_HZ: f64 = 1e-3;
+/// Highest wingbeat frequency of a coefficient file (Hz): well above any insect's.
+pub const MAX_FREQUENCY_HZ: f64 = 1e4;
+/// Largest |coefficient| of a coefficient file (rad). Legendre polynomials are bounded by 1
+/// on a stroke, so a coefficient is at most the angle's range; 100 rad is 16 turns.
+pub const MAX_COEFFICIENT_RAD: f64 = 100.0;
+/// Largest |angle| of a recorded-angles CSV (rad, ≈ 5730°), for the same reason.
+pub const MAX_ANGLE_RAD: f64 = 100.0;
+
+/// Check a wingbeat read from `path`: finite frequency in [`MIN_FREQUENCY_HZ`],
+/// [`MAX_FREQUENCY_HZ`], `down_up` in (0, 1), 1 to `MAX_ORDER + 1` finite coefficients per
+/// stroke, each within ±[`MAX_COEFFICIENT_RAD`].
 pub fn check_wingbeat(wb: &Wingbeat, path: &Path) -> Result<(), WingbeatIoError> {
     let invalid = |what: String| WingbeatIoError::Invalid {
         path: path.to_path_buf(),
         what,
     };
-    if !(wb.frequency_hz.is_finite() && wb.frequency_hz > 0.0) {
+    if !(wb.frequency_hz.is_finite()
+        && (MIN_FREQUENCY_HZ..=MAX_FREQUENCY_HZ).contains(&wb.frequency_hz))
+    {
         return Err(invalid(format!(
-            "wingbeat.frequency_hz = {} must be finite and > 0",
+            "wingbeat.frequency_hz = {} must be a finite frequency in [{MIN_FREQUENCY_HZ}, \
+             {MAX_FREQUENCY_HZ}] Hz",
             wb.frequency_hz
         )));
     }
@@ -98,11 +112,26 @@ pub fn check_wingbeat(wb: &Wingbeat, path: &Path) -> Result<(), WingbeatIoError>
             let c = wb.coeffs(wing, angle);
             for (stroke, v) in [("down", &c.down), ("up", &c.up)] {
                 let key = format!("wingbeat.wings.{}.{}.{}", wing.name(), angle.name(), stroke);
-                if v.is_empty() {
-                    return Err(invalid(format!("{key} is empty")));
+                let max_len = kinematics::fit::MAX_ORDER + 1;
+                if v.is_empty() || v.len() > max_len {
+                    return Err(invalid(format!(
+                        "{key} has {} coefficients: use 1..={max_len} (order at most {})",
+                        v.len(),
+                        kinematics::fit::MAX_ORDER
+                    )));
                 }
                 if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
                     return Err(invalid(format!("{key}[{i}] = {x} is not finite")));
+                }
+                if let Some((i, x)) = v
+                    .iter()
+                    .enumerate()
+                    .find(|(_, x)| x.abs() > MAX_COEFFICIENT_RAD)
+                {
+                    return Err(invalid(format!(
+                        "{key}[{i}] = {x} rad is beyond ±{MAX_COEFFICIENT_RAD} rad (coefficients \
+                         are radians, not degrees)"
+                    )));
                 }
             }
         }
@@ -116,17 +145,7 @@ pub fn read_wingbeat(path: &Path) -> Result<WingbeatFile, WingbeatIoError> {
         path: path.to_path_buf(),
         source,
     })?;
-    let file: WingbeatFile = if path.extension().is_some_and(|e| e == "json") {
-        serde_json::from_str(&text).map_err(|e| WingbeatIoError::Parse {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?
-    } else {
-        toml::from_str(&text).map_err(|e| WingbeatIoError::Parse {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?
-    };
+    let file = parse_wingbeat_text(&text, path)?;
     if file.units != "rad" {
         return Err(WingbeatIoError::Invalid {
             path: path.to_path_buf(),
@@ -138,6 +157,33 @@ pub fn read_wingbeat(path: &Path) -> Result<WingbeatFile, WingbeatIoError> {
     }
     check_wingbeat(&file.wingbeat, path)?;
     Ok(file)
+}
+
+/// Parse the text of a wingbeat file (JSON when `path` ends in `.json`, TOML otherwise).
+/// Unknown keys anywhere are errors; the message names the full key path
+/// (e.g. `wingbeat.wings.left.stroke.dwn`) and, for TOML, the line.
+pub fn parse_wingbeat_text(text: &str, path: &Path) -> Result<WingbeatFile, WingbeatIoError> {
+    let parse_err = |key: String, message: String| WingbeatIoError::Parse {
+        path: path.to_path_buf(),
+        message: if key.is_empty() || key == "." {
+            message
+        } else {
+            format!("key `{key}`: {message}")
+        },
+    };
+    if path.extension().is_some_and(|e| e == "json") {
+        let mut de = serde_json::Deserializer::from_str(text);
+        let file: WingbeatFile = serde_path_to_error::deserialize(&mut de)
+            .map_err(|e| parse_err(e.path().to_string(), e.inner().to_string()))?;
+        de.end()
+            .map_err(|e| parse_err(String::new(), e.to_string()))?;
+        Ok(file)
+    } else {
+        let de =
+            toml::Deserializer::parse(text).map_err(|e| parse_err(String::new(), e.to_string()))?;
+        serde_path_to_error::deserialize(de)
+            .map_err(|e| parse_err(e.path().to_string(), e.inner().to_string()))
+    }
 }
 
 /// Serialise to TOML.
@@ -167,10 +213,13 @@ pub fn sample_columns() -> Vec<String> {
     cols
 }
 
-/// Write `n` samples of one wingbeat as CSV (degrees, degrees per second).
+/// Write `n` samples of one wingbeat as CSV (degrees, degrees per second), one row at a
+/// time (nothing of size `n` is held in memory).
 pub fn write_samples_csv(wb: &Wingbeat, n: usize, out: &mut dyn Write) -> std::io::Result<()> {
     writeln!(out, "{}", sample_columns().join(","))?;
-    for (t, left, right) in wb.sample(n) {
+    for i in 0..n {
+        let t = i as f64 / (n as f64 * wb.frequency_hz);
+        let (left, right) = (wb.wing_state(Wing::Left, t), wb.wing_state(Wing::Right, t));
         let mut row = vec![format!("{t:.9e}"), format!("{:.6}", t * wb.frequency_hz)];
         for s in [&left, &right] {
             for a in Angle::ALL {
@@ -198,8 +247,9 @@ pub struct AngleSeries {
 
 /// Read a CSV of angles against time. Required columns: `t_s` and, for every wing and angle,
 /// `<wing>_<angle>_deg` or `<wing>_<angle>_rad` (e.g. `left_stroke_deg`). Extra columns are
-/// ignored; `#` lines are comments. Every value must be a finite number and `t_s` strictly
-/// increasing — errors name the line, the column and the value.
+/// ignored; `#` lines are comments. Every value must be a finite number, every angle within
+/// ±[`MAX_ANGLE_RAD`] and `t_s` strictly increasing — errors name the line, the column and
+/// the value.
 pub fn read_angles_csv(path: &Path) -> Result<AngleSeries, WingbeatIoError> {
     let text = std::fs::read_to_string(path).map_err(|source| WingbeatIoError::Io {
         path: path.to_path_buf(),
@@ -288,6 +338,18 @@ pub fn parse_angles_csv(text: &str, path: &Path) -> Result<AngleSeries, Wingbeat
             for angle in Angle::ALL {
                 let (c, f) = *spec.get(wing).get(angle);
                 let v = num(c)? * f;
+                if v.abs() > MAX_ANGLE_RAD {
+                    return Err(err(
+                        row,
+                        format!(
+                            "column `{}`: {} is beyond ±{MAX_ANGLE_RAD} rad ({:.0}°): not a \
+                             wing angle",
+                            cols[c],
+                            fields[c],
+                            MAX_ANGLE_RAD.to_degrees()
+                        ),
+                    ));
+                }
                 series.angles.get_mut(wing).get_mut(angle).push(v);
             }
         }

@@ -100,7 +100,21 @@ pub fn resolve(src: &WingbeatSource) -> anyhow::Result<Resolved> {
                 components: parse_maneuver_spec(spec)?,
                 variant: variant(src.variant),
             };
-            let g = model.generate(&req, &opts)?;
+            let g = model
+                .generate(&req, &opts)
+                .with_context(|| format!("--maneuver {spec}"))?;
+            if let Some(hit) = &g.limited_by {
+                // A legitimate reduction, but not what was asked for: say so on stderr too.
+                tracing::warn!(
+                    "--maneuver {spec}: deviation scaled to {:.6} of the request: {} wing {} \
+                     would peak at {:.2}° > the rig limit {:.2}°",
+                    g.applied_scale,
+                    hit.wing.name(),
+                    hit.angle.name(),
+                    hit.peak_rad.to_degrees(),
+                    hit.limit_rad.to_degrees()
+                );
+            }
             let mut provenance = vec![format!("maneuvering flight model, --maneuver {spec}")];
             provenance.extend(describe(&g));
             Ok(Resolved {
@@ -150,5 +164,47 @@ mod tests {
         assert!(format!("{e:#}").contains("warp"));
         assert!(parse_maneuver_spec("").is_err());
         assert!(parse_maneuver_spec("fz_up").is_err());
+        for bad in ["nan", "inf", "-inf", "1e309"] {
+            let e = parse_maneuver_spec(&format!("fz_up={bad}")).expect_err(bad);
+            assert!(format!("{e:#}").contains("fz_up"), "{bad}: {e:#}");
+        }
+    }
+
+    fn source(spec: &str) -> WingbeatSource {
+        WingbeatSource {
+            wingbeat: None,
+            maneuver: Some(spec.into()),
+            model: ModelChoice::E,
+            variant: VariantChoice::All,
+            max_stroke_deg: 90.0,
+            max_deviation_deg: 30.0,
+        }
+    }
+
+    #[test]
+    fn absurd_strengths_are_refused_not_replaced_by_the_global_wingbeat() {
+        for spec in [
+            "fz_up=1e308",
+            "fz_up=-1e308",
+            "mx=2.5",
+            "fz_up=-1e308*",
+            "mz=1e-2*",
+        ] {
+            let e = resolve(&source(spec)).err().expect(spec);
+            let msg = format!("{e:#}");
+            let name = spec.split('=').next().unwrap_or_default();
+            assert!(
+                msg.contains(spec) && msg.contains(&format!("maneuver {name}")),
+                "{spec}: {msg}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_too_strong_maneuver_is_still_reduced_and_reported() {
+        let r = resolve(&source("fz_up=1.2")).expect("reduced, not refused");
+        let text = r.provenance.join("\n");
+        assert!(text.contains("limited by the rig"), "{text}");
+        assert!(!text.contains("applied scale: 1.000000"), "{text}");
     }
 }

@@ -8,10 +8,10 @@ use anyhow::Context as _;
 use kinematics::fit::{
     AverageMode, FitOptions, WingSamples, WingbeatFit, average_wingbeat, fit_wingbeats,
 };
-use kinematics::wingbeat::{Angle, PerAngle, PerWing, Wing};
+use kinematics::wingbeat::{Angle, PerAngle, PerWing, Wing, Wingbeat};
 
 use crate::cli::{FitArgs, WingbeatFormat};
-use crate::wingbeat_io::{WingbeatFile, read_angles_csv, to_json, to_toml};
+use crate::wingbeat_io::{WingbeatFile, check_wingbeat, read_angles_csv, to_json, to_toml};
 
 /// Fit the CSV of `args.input`.
 pub fn fit_file(args: &FitArgs) -> anyhow::Result<(WingbeatFit, PerAngle<usize>)> {
@@ -20,6 +20,12 @@ pub fn fit_file(args: &FitArgs) -> anyhow::Result<(WingbeatFit, PerAngle<usize>)
         "--orders {:?}: give three orders, for φ, θ and η (e.g. 10,12,14)",
         args.orders
     );
+    for (i, b) in args.boundaries.iter().enumerate() {
+        anyhow::ensure!(
+            b.is_finite(),
+            "--boundaries: entry {i} = {b} is not a finite time (s)"
+        );
+    }
     let series = read_angles_csv(&args.input)?;
     let angles_rad =
         PerWing::from_fn(|w| PerAngle::from_fn(|a| series.angles.get(w).get(a).as_slice()));
@@ -52,6 +58,17 @@ fn write_file(
     Ok(path)
 }
 
+/// Check a fitted wingbeat before anything is written: a file `robofly fit` writes must read
+/// back with `--wingbeat FILE`.
+fn check_output(wb: &Wingbeat, input: &Path, what: &str) -> anyhow::Result<()> {
+    check_wingbeat(wb, input).with_context(|| {
+        format!(
+            "fitting {}: {what} is not a usable wingbeat (nothing written)",
+            input.display()
+        )
+    })
+}
+
 /// Run `robofly fit`.
 pub fn run(args: &FitArgs) -> anyhow::Result<()> {
     anyhow::ensure!(
@@ -59,6 +76,35 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
         "--format csv: fitted coefficients are written as toml or json (sample them with `robofly maneuver --wingbeat FILE --format csv`)"
     );
     let (fit, orders) = fit_file(args)?;
+    let input = args.input.display().to_string();
+    // Everything is computed and checked first, so that a failure writes no file.
+    for wing in Wing::BOTH {
+        for angle in Angle::ALL {
+            let s = fit.sequences.get(wing).get(angle);
+            for (what, v) in [
+                ("rms residual", s.rms_residual_rad),
+                ("max residual", s.max_residual_rad),
+            ] {
+                anyhow::ensure!(
+                    v.is_finite(),
+                    "fitting {input}: {} wing {} {what} is {v} (nothing written)",
+                    wing.name(),
+                    angle.name()
+                );
+            }
+        }
+    }
+    for (j, wb) in fit.wingbeats.iter().enumerate() {
+        check_output(wb, &args.input, &format!("wingbeat {j}"))?;
+    }
+    let average = if args.average {
+        let avg = average_wingbeat(&fit.wingbeats, AverageMode::PerWing)
+            .with_context(|| format!("averaging the wingbeats fitted from {input}"))?;
+        check_output(&avg, &args.input, "the average")?;
+        Some(avg)
+    } else {
+        None
+    };
     std::fs::create_dir_all(&args.out_dir)
         .with_context(|| format!("creating {}", args.out_dir.display()))?;
     for wing in Wing::BOTH {
@@ -74,7 +120,6 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
             );
         }
     }
-    let input = args.input.display().to_string();
     for (j, (wb, t0)) in fit.wingbeats.iter().zip(&fit.starts_s).enumerate() {
         let file = WingbeatFile::new(
             wb.clone(),
@@ -102,8 +147,7 @@ pub fn run(args: &FitArgs) -> anyhow::Result<()> {
             p.display()
         );
     }
-    if args.average {
-        let avg = average_wingbeat(&fit.wingbeats, AverageMode::PerWing)?;
+    if let Some(avg) = average {
         let file = WingbeatFile::new(
             avg,
             vec![

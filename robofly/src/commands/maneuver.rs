@@ -16,8 +16,9 @@ pub fn render(
         WingbeatFormat::Json => to_json(file),
         WingbeatFormat::Csv => {
             anyhow::ensure!(
-                samples >= 2,
-                "--samples {samples}: at least 2 samples per wingbeat"
+                (2..=crate::cli::MAX_SAMPLES).contains(&samples),
+                "--samples {samples}: use 2..={} samples per wingbeat",
+                crate::cli::MAX_SAMPLES
             );
             let mut buf = Vec::new();
             for line in &file.provenance {

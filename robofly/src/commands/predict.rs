@@ -35,18 +35,36 @@ pub struct Prediction {
     pub provenance: Vec<String>,
 }
 
+/// Most blade-element evaluations per wing of one command, `--samples × --elements`
+/// (10⁸: about a minute on one core); beyond it the command would appear to hang.
+pub const MAX_ELEMENT_EVALUATIONS: usize = 100_000_000;
+
+/// Check `--samples` and `--elements`, each in its range and their product within
+/// [`MAX_ELEMENT_EVALUATIONS`]. The command line checks each on its own already; this covers
+/// the library entry points and the product.
+pub fn check_work(samples: usize, min_samples: usize, elements: usize) -> anyhow::Result<()> {
+    let max_samples = crate::cli::MAX_SAMPLES;
+    let max_elements = kinematics::planform::MAX_BLADE_ELEMENTS;
+    anyhow::ensure!(
+        (min_samples..=max_samples).contains(&samples),
+        "--samples {samples}: use {min_samples}..={max_samples} samples per wingbeat"
+    );
+    anyhow::ensure!(
+        (1..=max_elements).contains(&elements),
+        "--elements {elements}: use 1..={max_elements} blade elements per wing"
+    );
+    anyhow::ensure!(
+        samples.saturating_mul(elements) <= MAX_ELEMENT_EVALUATIONS,
+        "--samples {samples} × --elements {elements} = {:e} blade-element evaluations per wing \
+         exceed {MAX_ELEMENT_EVALUATIONS:e}: lower one of them",
+        samples.saturating_mul(elements) as f64
+    );
+    Ok(())
+}
+
 /// The QS model and wingbeat at the chosen scale.
 pub fn setup(args: &PredictArgs, wb: &Wingbeat) -> anyhow::Result<(QsModel, Wingbeat)> {
-    anyhow::ensure!(
-        args.samples >= 2,
-        "--samples {}: at least 2 samples per wingbeat",
-        args.samples
-    );
-    anyhow::ensure!(
-        args.elements >= 1,
-        "--elements {}: at least one blade element",
-        args.elements
-    );
+    check_work(args.samples, 2, args.elements)?;
     let (mut config, wb) = match args.scale {
         ScaleChoice::Fly => (QsConfig::fly(), wb.clone()),
         ScaleChoice::Robot => {
@@ -165,6 +183,8 @@ pub fn render(p: &Prediction) -> String {
 /// Run `robofly predict`.
 pub fn run(args: &PredictArgs) -> anyhow::Result<()> {
     let r = resolve(&args.source)?;
+    // Refuse bad arguments before `--csv` creates its file.
+    setup(args, &r.wingbeat)?;
     let p = match &args.csv {
         Some(path) => {
             let f = std::fs::File::create(path)

@@ -60,14 +60,7 @@ pub struct SeedValidation {
 /// Compute the report (fly in air, stroke plane horizontal, body stationary, corrected
 /// rotational force, as in the seed's QS runs).
 pub fn validate(samples: usize, elements: usize) -> anyhow::Result<SeedValidation> {
-    anyhow::ensure!(
-        samples >= 10,
-        "--samples {samples}: use at least 10 samples per wingbeat"
-    );
-    anyhow::ensure!(
-        elements >= 1,
-        "--elements {elements}: at least one blade element"
-    );
+    crate::commands::predict::check_work(samples, 10, elements)?;
     let mut config = QsConfig::fly_horizontal_stroke_plane();
     config.n_elements = elements;
     let qs = QsModel::new(config)?;
