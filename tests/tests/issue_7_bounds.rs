@@ -1,0 +1,514 @@
+//! Issue 7: bounds and honest errors for every input of the command line. Each probe must
+//! fail before anything runs, with a message that names the argument or the file and key —
+//! never a panic, an abort, a hang, or a quiet fallback with success.
+//!
+//! The probes run through the library (`Cli::try_parse_from` + `commands::run`, what `main`
+//! does) and, where the `robofly` binary has been built next to this test (as
+//! `cargo test --workspace` does), through the binary too, checking the exit code and that
+//! nothing panicked.
+
+use std::panic::AssertUnwindSafe;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use clap::Parser as _;
+use robofly::cli::Cli;
+
+/// A fixture of `tests/data/issue_7/`.
+fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("data/issue_7")
+        .join(name)
+}
+
+fn data_str(name: &str) -> String {
+    data(name).display().to_string()
+}
+
+/// Parse and run like `main`: `Err(message)` for a command-line or command error. A panic
+/// fails the test with the arguments.
+fn run(args: &[&str]) -> Result<(), String> {
+    let cli = Cli::try_parse_from(std::iter::once("robofly").chain(args.iter().copied()))
+        .map_err(|e| e.render().to_string())?;
+    match std::panic::catch_unwind(AssertUnwindSafe(|| robofly::commands::run(cli.command))) {
+        Ok(r) => r.map_err(|e| format!("{e:#}")),
+        Err(_) => panic!("robofly {args:?} panicked"),
+    }
+}
+
+/// `run`, expecting an error that contains every one of `needles`.
+fn refused(args: &[&str], needles: &[&str]) -> String {
+    let msg = match run(args) {
+        Ok(()) => panic!("robofly {args:?} succeeded; expected an error naming {needles:?}"),
+        Err(m) => m,
+    };
+    for n in needles {
+        assert!(
+            msg.contains(n),
+            "robofly {args:?}: the error does not name {n:?}:\n{msg}"
+        );
+    }
+    assert!(!msg.contains("panicked"), "{msg}");
+    msg
+}
+
+// ---------------------------------------------------------------------------------------------
+// --samples, --elements
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn samples_of_2_pow_64_minus_1_are_a_clear_error() {
+    let huge = "18446744073709551615";
+    for cmd in [
+        &["maneuver", "--format", "csv", "--samples", huge][..],
+        &["predict", "--samples", huge][..],
+        &["validate-seed", "--samples", huge][..],
+    ] {
+        refused(cmd, &["--samples", huge, "samples per wingbeat", "1000000"]);
+    }
+    refused(
+        &["predict", "--samples", "1"],
+        &["--samples", "samples per wingbeat"],
+    );
+    refused(
+        &["maneuver", "--samples=-1"],
+        &["--samples", "whole number"],
+    );
+}
+
+#[test]
+fn blade_elements_are_bounded() {
+    for cmd in [
+        &["predict", "--elements", "1000000000"][..],
+        &["validate-seed", "--elements", "1000000000"][..],
+        &["predict", "--elements", "0"][..],
+    ] {
+        refused(cmd, &["--elements", "blade elements per wing", "10000"]);
+    }
+    // Each in range, but their product would run for hours.
+    refused(
+        &["predict", "--samples", "1000000", "--elements", "10000"],
+        &["--samples 1000000 × --elements 10000"],
+    );
+    // The library bound behind it, with the key named.
+    let cfg = kinematics::quasi_steady::QsConfig {
+        n_elements: 1_000_000_000,
+        ..kinematics::quasi_steady::QsConfig::robot()
+    };
+    let Err(e) = kinematics::quasi_steady::QsModel::new(cfg) else {
+        panic!("1e9 blade elements accepted");
+    };
+    assert!(e.to_string().contains("n_elements = 1000000000"), "{e}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// --maneuver
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn absurd_maneuver_strengths_are_refused_not_replaced_by_the_global_wingbeat() {
+    for (spec, value) in [
+        ("fz_up=1e308", "1e308"),
+        ("fz_up=-1e308", "-1e308"),
+        ("fz_up=nan", "NaN"),
+        ("fz_up=inf", "inf"),
+        ("fz_up=-inf", "-inf"),
+        ("fz_up=2.5", "2.5"),
+        ("mx=-3", "-3"),
+        ("fz_up=-1e308*", "-1e308"),
+        ("mz=1e-2*", "1e-2"),
+        ("fy=0.5,fz_up=1e308", "1e308"),
+    ] {
+        let arg = format!("--maneuver={spec}");
+        let name = spec
+            .rsplit(',')
+            .next()
+            .and_then(|t| t.split('=').next())
+            .unwrap_or_default();
+        for cmd in ["maneuver", "predict"] {
+            refused(&[cmd, &arg], &["--maneuver", name, value]);
+        }
+    }
+}
+
+#[test]
+fn a_too_strong_maneuver_is_still_reduced_by_the_rig_limits_and_says_so() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let out = tmp.path().join("fz_up.toml");
+    run(&[
+        "maneuver",
+        "--maneuver",
+        "fz_up=1.2",
+        "-o",
+        &out.display().to_string(),
+    ])
+    .expect("fz_up=1.2 is reduced, not refused");
+    let f = robofly::wingbeat_io::read_wingbeat(&out).expect("reads back");
+    let text = f.provenance.join("\n");
+    assert!(text.contains("limited by the rig"), "{text}");
+    let global = kinematics::fit::periodic_closure(
+        &kinematics::maneuver::ManeuverModel::seed_default().global,
+    )
+    .expect("closure");
+    assert_ne!(
+        f.wingbeat, global,
+        "the reduced maneuver is still a maneuver"
+    );
+    // Limits that leave nothing are an error, not the global wingbeat.
+    refused(
+        &[
+            "maneuver",
+            "--maneuver",
+            "fz_up=1",
+            "--max-stroke-deg",
+            "60",
+        ],
+        &[
+            "--maneuver fz_up=1",
+            "global wingbeat exceeds the rig limit",
+        ],
+    );
+}
+
+#[test]
+fn rig_limits_must_be_finite_angles_in_range() {
+    for (arg, v) in [
+        ("--max-stroke-deg", "1e308"),
+        ("--max-stroke-deg", "nan"),
+        ("--max-stroke-deg", "0"),
+        ("--max-deviation-deg", "-5"),
+        ("--max-deviation-deg", "inf"),
+    ] {
+        refused(&["maneuver", &format!("{arg}={v}")], &[arg, "degrees"]);
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// scale
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn scale_frequencies_are_bounded() {
+    for (arg, v) in [
+        ("--robot-frequency-hz", "1e-9"),
+        ("--robot-frequency-hz", "nan"),
+        ("--robot-frequency-hz", "1e308"),
+        ("--fly-frequency-hz", "0"),
+        ("--fly-frequency-hz", "-inf"),
+        ("--fly-frequency-hz", "1e12"),
+    ] {
+        refused(
+            &["scale", &format!("{arg}={v}")],
+            &[arg, "Hz", "out of range"],
+        );
+    }
+    run(&["scale", "--robot-frequency-hz", "0.3", "--json"]).expect("a sensible frequency");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Wingbeat files
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn valid_wingbeat_files_are_read() {
+    for f in ["valid-wingbeat.toml", "valid-wingbeat.json"] {
+        let w = robofly::wingbeat_io::read_wingbeat(&data(f)).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(w.wingbeat.frequency_hz, 189.0);
+        run(&["predict", "--wingbeat", &data_str(f), "--samples", "50"])
+            .unwrap_or_else(|e| panic!("{f}: {e}"));
+    }
+}
+
+#[test]
+fn invalid_wingbeat_files_name_the_file_and_the_key() {
+    for (file, needles) in [
+        ("invalid-wingbeat-unknown-key-top.toml", &["unit"][..]),
+        (
+            "invalid-wingbeat-unknown-key-wingbeat.toml",
+            &["wingbeat", "frequency"][..],
+        ),
+        (
+            "invalid-wingbeat-unknown-key-stroke.toml",
+            &["wingbeat.wings.left.stroke", "dwn"][..],
+        ),
+        (
+            "invalid-wingbeat-unknown-key-wingbeat.json",
+            &["wingbeat", "phase_offset"][..],
+        ),
+        (
+            "invalid-wingbeat-unknown-key-wing.json",
+            &["wingbeat.wings.right", "pitch"][..],
+        ),
+        (
+            "invalid-wingbeat-nan-coefficient.toml",
+            &["wingbeat.wings.right.rotation.down[0]", "not finite"][..],
+        ),
+        (
+            "invalid-wingbeat-inf-coefficient.toml",
+            &["wingbeat.wings.left.deviation.down[1]", "not finite"][..],
+        ),
+        (
+            "invalid-wingbeat-huge-coefficient.toml",
+            &["wingbeat.wings.left.stroke.down[1]", "rad"][..],
+        ),
+        (
+            "invalid-wingbeat-zero-frequency.toml",
+            &["wingbeat.frequency_hz = 0", "Hz"][..],
+        ),
+        (
+            "invalid-wingbeat-negative-frequency.toml",
+            &["wingbeat.frequency_hz = -189", "Hz"][..],
+        ),
+        (
+            "invalid-wingbeat-tiny-frequency.toml",
+            &["wingbeat.frequency_hz = 0.000000001", "Hz"][..],
+        ),
+    ] {
+        let e = robofly::wingbeat_io::read_wingbeat(&data(file))
+            .err()
+            .unwrap_or_else(|| panic!("{file} was accepted"));
+        let msg = e.to_string();
+        assert!(
+            msg.contains(file),
+            "{file}: the error does not name the file:\n{msg}"
+        );
+        for n in needles {
+            assert!(
+                msg.contains(n),
+                "{file}: the error does not name {n:?}:\n{msg}"
+            );
+        }
+        // The same through the command line.
+        let path = data_str(file);
+        let mut expected = vec![file];
+        expected.extend_from_slice(needles);
+        refused(&["predict", "--wingbeat", &path], &expected);
+        refused(
+            &["maneuver", "--wingbeat", &path, "--format", "csv"],
+            &expected,
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// fit
+// ---------------------------------------------------------------------------------------------
+
+const BOUNDARIES: &str = "0,0.0055,0.00995";
+
+#[test]
+fn fit_of_valid_angles_writes_finite_readable_wingbeats() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let out = tmp.path().display().to_string();
+    run(&[
+        "fit",
+        &data_str("valid-angles.csv"),
+        "--boundaries",
+        BOUNDARIES,
+        "--average",
+        "-o",
+        &out,
+    ])
+    .expect("valid fit");
+    for f in ["wingbeat_000.toml", "average.toml"] {
+        let w = robofly::wingbeat_io::read_wingbeat(&tmp.path().join(f))
+            .unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert!((w.wingbeat.frequency_hz - 1.0 / 0.00995).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn fit_refuses_bad_angles_naming_file_column_and_row() {
+    for (file, needles) in [
+        (
+            "invalid-angles-nan.csv",
+            &["row 44", "right_deviation_deg", "not finite"][..],
+        ),
+        (
+            "invalid-angles-inf.csv",
+            &["row 8", "right_stroke_deg", "not finite"][..],
+        ),
+        (
+            "invalid-angles-huge-angle.csv",
+            &["row 102", "left_stroke_deg", "1e308"][..],
+        ),
+        (
+            "invalid-angles-time-not-increasing.csv",
+            &["row 13", "t_s", "does not increase"][..],
+        ),
+    ] {
+        let tmp = tempfile::tempdir().expect("tempdir");
+        let out = tmp.path().join("out");
+        let mut expected = vec![file];
+        expected.extend_from_slice(needles);
+        refused(
+            &[
+                "fit",
+                &data_str(file),
+                "--boundaries",
+                BOUNDARIES,
+                "-o",
+                &out.display().to_string(),
+            ],
+            &expected,
+        );
+        assert!(!out.exists(), "{file}: nothing may be written");
+    }
+}
+
+#[test]
+fn fit_refuses_bad_boundaries_and_orders() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let out = tmp.path().join("out").display().to_string();
+    let csv = data_str("valid-angles.csv");
+    for (b, needles) in [
+        ("0,0.0055,nan", &["--boundaries", "nan"][..]),
+        ("0,0.0055,inf", &["--boundaries", "inf"][..]),
+        ("0,0.0055,1e300", &["--boundaries", "1e300"][..]),
+        // Outside the samples (0 to 0.00995 s): extrapolated, not fitted.
+        (
+            "0,0.0055,0.5",
+            &[
+                "valid-angles.csv",
+                "stroke boundary #2",
+                "outside the samples",
+            ][..],
+        ),
+        (
+            "-1,0.0055,0.00995",
+            &[
+                "valid-angles.csv",
+                "stroke boundary #0",
+                "outside the samples",
+            ][..],
+        ),
+        // Too short a stroke for the orders.
+        (
+            "0,0.0003,0.00995",
+            &["valid-angles.csv", "samples", "order"][..],
+        ),
+        ("0,0.0055", &["valid-angles.csv", "boundaries"][..]),
+        (
+            "0,0.006,0.0055",
+            &["valid-angles.csv", "stroke boundary #2"][..],
+        ),
+    ] {
+        refused(
+            &["fit", &csv, &format!("--boundaries={b}"), "-o", &out],
+            needles,
+        );
+    }
+    refused(
+        &[
+            "fit",
+            &csv,
+            "--boundaries",
+            BOUNDARIES,
+            "--orders",
+            "10,12,1000000000",
+            "-o",
+            &out,
+        ],
+        &["--orders", "1000000000", "polynomial order"],
+    );
+    assert!(!Path::new(&out).exists(), "nothing may be written");
+}
+
+// ---------------------------------------------------------------------------------------------
+// The binary: exit codes and no panics
+// ---------------------------------------------------------------------------------------------
+
+/// The `robofly` binary of this build, if it has been built and is not older than the
+/// library this test links (a stale binary would test old code).
+fn binary() -> Option<PathBuf> {
+    let exe = std::env::current_exe().ok()?;
+    let deps = exe.parent()?;
+    let bin = deps
+        .parent()?
+        .join(format!("robofly{}", std::env::consts::EXE_SUFFIX));
+    let bin_time = std::fs::metadata(&bin).ok()?.modified().ok()?;
+    let newest_lib = std::fs::read_dir(deps)
+        .ok()?
+        .filter_map(Result::ok)
+        .filter(|e| {
+            let n = e.file_name().to_string_lossy().into_owned();
+            n.starts_with("librobofly-") && n.ends_with(".rlib")
+        })
+        .filter_map(|e| e.metadata().ok()?.modified().ok())
+        .max()?;
+    (bin_time >= newest_lib).then_some(bin)
+}
+
+#[test]
+fn the_binary_exits_with_an_error_naming_the_argument_and_never_panics() {
+    let Some(bin) = binary() else {
+        eprintln!(
+            "robofly binary not built or older than the library: only the library-level probes \
+             ran (`cargo test --workspace` builds it)"
+        );
+        return;
+    };
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let out = tmp.path().join("out").display().to_string();
+    let nan_csv = data_str("invalid-angles-nan.csv");
+    let unknown = data_str("invalid-wingbeat-unknown-key-wingbeat.toml");
+    let probes: Vec<(Vec<&str>, Vec<&str>)> = vec![
+        (
+            vec![
+                "maneuver",
+                "--format",
+                "csv",
+                "--samples",
+                "18446744073709551615",
+            ],
+            vec!["--samples"],
+        ),
+        (
+            vec!["predict", "--samples", "18446744073709551615"],
+            vec!["--samples"],
+        ),
+        (
+            vec!["maneuver", "--maneuver", "fz_up=1e308"],
+            vec!["fz_up", "1e308"],
+        ),
+        (vec!["predict", "--maneuver", "fz_up=nan"], vec!["fz_up"]),
+        (
+            vec!["predict", "--elements", "1000000000"],
+            vec!["--elements"],
+        ),
+        (
+            vec!["scale", "--robot-frequency-hz", "1e-9"],
+            vec!["--robot-frequency-hz"],
+        ),
+        (
+            vec!["fit", &nan_csv, "--boundaries", BOUNDARIES, "-o", &out],
+            vec!["invalid-angles-nan.csv", "right_deviation_deg", "row 44"],
+        ),
+        (
+            vec!["predict", "--wingbeat", &unknown],
+            vec!["invalid-wingbeat-unknown-key-wingbeat.toml", "frequency"],
+        ),
+        (vec!["--log", "robofly=[", "scale"], vec!["--log"]),
+    ];
+    for (args, needles) in probes {
+        let o = Command::new(&bin)
+            .args(&args)
+            .env_remove("ROBOFLY_LOG")
+            .output()
+            .expect("run robofly");
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        let code = o.status.code();
+        assert!(
+            !o.status.success() && !matches!(code, Some(101 | 134)) && code.is_some(),
+            "robofly {args:?}: exit {code:?}\n{stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "robofly {args:?}:\n{stderr}");
+        for n in needles {
+            assert!(
+                stderr.contains(n),
+                "robofly {args:?}: stderr does not name {n:?}:\n{stderr}"
+            );
+        }
+    }
+    assert!(!Path::new(&out).exists(), "nothing may be written");
+}
