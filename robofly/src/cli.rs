@@ -38,6 +38,15 @@ fn count_in(s: &str, min: usize, max: usize, unit: &str) -> Result<usize, String
     ))
 }
 
+/// A number as a person would write it: plain for moderate magnitudes, `1e308` otherwise.
+pub(crate) fn compact(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-3..1e6).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// A finite number in `[min, max]` (`(min, max]` when `min_exclusive`); the message names the
 /// unit and the range.
 fn number_in(s: &str, min: f64, max: f64, min_exclusive: bool, unit: &str) -> Result<f64, String> {
@@ -51,7 +60,8 @@ fn number_in(s: &str, min: f64, max: f64, min_exclusive: bool, unit: &str) -> Re
     } else {
         let open = if min_exclusive { '(' } else { '[' };
         Err(format!(
-            "{v} {unit} is out of range: use a finite value in {open}{min}, {max}]"
+            "{} {unit} is out of range: use a finite value in {open}{min}, {max}]",
+            compact(v)
         ))
     }
 }
@@ -382,7 +392,9 @@ mod tests {
             assert!(e.contains("degrees"), "{bad}: {e}");
         }
         let e = robot_frequency_hz("1e-9").expect_err("1e-9 Hz");
-        assert!(e.contains("Hz") && e.contains("[0.01, 10]"), "{e}");
+        assert!(e.contains("1e-9 Hz") && e.contains("[0.01, 10]"), "{e}");
+        let e = stroke_limit_deg("1e308").expect_err("1e308");
+        assert!(e.starts_with("1e308 degrees"), "{e}");
         assert!(fly_frequency_hz("NaN").is_err());
         assert!(boundary_time("inf").is_err());
     }

@@ -98,7 +98,7 @@ pub fn check_wingbeat(wb: &Wingbeat, path: &Path) -> Result<(), WingbeatIoError>
         return Err(invalid(format!(
             "wingbeat.frequency_hz = {} must be a finite frequency in [{MIN_FREQUENCY_HZ}, \
              {MAX_FREQUENCY_HZ}] Hz",
-            wb.frequency_hz
+            crate::cli::compact(wb.frequency_hz)
         )));
     }
     if !(wb.down_up > 0.0 && wb.down_up < 1.0) {
@@ -129,8 +129,9 @@ pub fn check_wingbeat(wb: &Wingbeat, path: &Path) -> Result<(), WingbeatIoError>
                     .find(|(_, x)| x.abs() > MAX_COEFFICIENT_RAD)
                 {
                     return Err(invalid(format!(
-                        "{key}[{i}] = {x} rad is beyond ±{MAX_COEFFICIENT_RAD} rad (coefficients \
-                         are radians, not degrees)"
+                        "{key}[{i}] = {} rad is beyond ±{MAX_COEFFICIENT_RAD} rad (coefficients \
+                         are radians, not degrees)",
+                        crate::cli::compact(*x)
                     )));
                 }
             }

@@ -3,9 +3,10 @@
 //! never a panic, an abort, a hang, or a quiet fallback with success.
 //!
 //! The probes run through the library (`Cli::try_parse_from` + `commands::run`, what `main`
-//! does) and, where the `robofly` binary has been built next to this test (as
-//! `cargo test --workspace` does), through the binary too, checking the exit code and that
-//! nothing panicked.
+//! does). The `robofly` binary is not a dependency of this crate (`CARGO_BIN_EXE_robofly`
+//! exists only inside the `robofly` package), so the exit-code probes run only where a
+//! `robofly` binary newer than its sources sits in the same target folder
+//! (`cargo build -p robofly` first); otherwise they say so and pass.
 
 use std::panic::AssertUnwindSafe;
 use std::path::{Path, PathBuf};
@@ -249,7 +250,7 @@ fn invalid_wingbeat_files_name_the_file_and_the_key() {
         ),
         (
             "invalid-wingbeat-huge-coefficient.toml",
-            &["wingbeat.wings.left.stroke.down[1]", "rad"][..],
+            &["wingbeat.wings.left.stroke.down[1] = -1e308 rad"][..],
         ),
         (
             "invalid-wingbeat-zero-frequency.toml",
@@ -261,7 +262,7 @@ fn invalid_wingbeat_files_name_the_file_and_the_key() {
         ),
         (
             "invalid-wingbeat-tiny-frequency.toml",
-            &["wingbeat.frequency_hz = 0.000000001", "Hz"][..],
+            &["wingbeat.frequency_hz = 1e-9", "Hz"][..],
         ),
     ] {
         let e = robofly::wingbeat_io::read_wingbeat(&data(file))
@@ -418,33 +419,44 @@ fn fit_refuses_bad_boundaries_and_orders() {
 // The binary: exit codes and no panics
 // ---------------------------------------------------------------------------------------------
 
-/// The `robofly` binary of this build, if it has been built and is not older than the
-/// library this test links (a stale binary would test old code).
+/// Newest modification time of the files under `dir` (recursively).
+fn newest_in(dir: &Path) -> Option<std::time::SystemTime> {
+    let mut newest = None;
+    for entry in std::fs::read_dir(dir).ok()?.filter_map(Result::ok) {
+        let path = entry.path();
+        let t = if path.is_dir() {
+            newest_in(&path)
+        } else {
+            entry.metadata().ok()?.modified().ok()
+        };
+        newest = newest.max(t);
+    }
+    newest
+}
+
+/// The `robofly` binary of this build, if it has been built (`cargo build -p robofly`) and
+/// is newer than every source it is made of (a stale binary would test old code).
 fn binary() -> Option<PathBuf> {
     let exe = std::env::current_exe().ok()?;
-    let deps = exe.parent()?;
-    let bin = deps
+    let bin = exe
+        .parent()?
         .parent()?
         .join(format!("robofly{}", std::env::consts::EXE_SUFFIX));
     let bin_time = std::fs::metadata(&bin).ok()?.modified().ok()?;
-    let newest_lib = std::fs::read_dir(deps)
-        .ok()?
-        .filter_map(Result::ok)
-        .filter(|e| {
-            let n = e.file_name().to_string_lossy().into_owned();
-            n.starts_with("librobofly-") && n.ends_with(".rlib")
-        })
-        .filter_map(|e| e.metadata().ok()?.modified().ok())
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent()?;
+    let newest_source = ["robofly", "kinematics", "scaling", "sim_rig"]
+        .iter()
+        .filter_map(|c| newest_in(&root.join(c).join("src")))
         .max()?;
-    (bin_time >= newest_lib).then_some(bin)
+    (bin_time >= newest_source).then_some(bin)
 }
 
 #[test]
 fn the_binary_exits_with_an_error_naming_the_argument_and_never_panics() {
     let Some(bin) = binary() else {
         eprintln!(
-            "robofly binary not built or older than the library: only the library-level probes \
-             ran (`cargo test --workspace` builds it)"
+            "robofly binary not built or older than its sources: only the library-level probes \
+             ran (`cargo build -p robofly` first to run these too)"
         );
         return;
     };
