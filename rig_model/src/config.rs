@@ -456,8 +456,12 @@ pub fn validate_hardware(h: &impl RigHardware) -> Result<(), ConfigError> {
         ));
     }
     let w = h.wing();
-    if w.n_elements == 0 {
-        return Err(invalid("wing.n_elements", 0.0, "must be ≥ 1"));
+    if !(1..=kinematics::planform::MAX_BLADE_ELEMENTS).contains(&w.n_elements) {
+        return Err(invalid(
+            "wing.n_elements",
+            w.n_elements as f64,
+            "must be in 1..=10000 blade elements per wing",
+        ));
     }
     w.planform
         .blade_elements(w.n_elements)
@@ -591,5 +595,9 @@ mod tests {
             e.to_string().contains("actuators.stepper.gear_ratio"),
             "{e}"
         );
+        // Issue 7's probe: a billion blade elements is refused before any allocation.
+        let e = HardwareConfig::from_rig_toml_str("[wing]\nn_elements = 1000000000\n", "r.toml")
+            .unwrap_err();
+        assert!(e.to_string().contains("wing.n_elements"), "{e}");
     }
 }

@@ -1196,7 +1196,10 @@ mod tests {
         let mut backend = TrackingBackend::default();
         let cfg = RigNodeConfig::default();
         let mut node = RigNode::new(&mut t, &mut backend, &cfg).unwrap();
-        node.accept_chunk(chunk(node.now_ns - 500_000_000, 20, 1_000_000), WriterId::default());
+        node.accept_chunk(
+            chunk(node.now_ns - 500_000_000, 20, 1_000_000),
+            WriterId::default(),
+        );
         assert_eq!(node.report.refused_chunks, 1);
         assert!(node.buffer.fault_latched && node.buffer.is_empty());
         assert!(matches!(node.motion, Motion::Stopping { .. }));
