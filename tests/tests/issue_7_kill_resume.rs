@@ -111,8 +111,11 @@ fn run_to_end(test: &str, sweep: &Path, out: Option<&Path>, resume: Option<&Path
     o.status.code().unwrap_or(-1)
 }
 
+/// A condition's name and samples (rig time, wrench bit patterns).
+type ConditionSamples = (String, Vec<(i64, [u64; 6])>);
+
 /// Each complete condition's samples, as exact bit patterns.
-fn condition_samples(dir: &Path) -> Vec<(String, Vec<(i64, [u64; 6])>)> {
+fn condition_samples(dir: &Path) -> Vec<ConditionSamples> {
     let plan = robofly::sweep::SweepPlan::load_run_dir(dir).expect("plan");
     let reader = robofly::record::BagReader::open(dir.join("bag")).expect("bag");
     let by_file =

@@ -199,8 +199,8 @@ pub fn window(
         held: 0,
     };
     for s in &samples[lo..hi] {
-        for k in 0..6 {
-            acc[k] += s.wrench[k];
+        for (a, v) in acc.iter_mut().zip(&s.wrench) {
+            *a += v;
         }
         w.sensor_saturated += usize::from(s.flags & f::SENSOR_SATURATED != 0);
         w.actuator_limited += usize::from(s.flags & f::ACTUATOR_LIMITED != 0);

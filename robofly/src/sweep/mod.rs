@@ -1,4 +1,4 @@
-//! Maneuver sweeps: the definition ([`config`]), its deterministic timeline ([`schedule`]),
+//! Maneuver sweeps: the definition ([`config`]), its deterministic timeline ([`schedule`](mod@schedule)),
 //! and the run against the built-in simulated rig over a transport — streamed, recorded into
 //! one rosbag2 folder, analysed from the recording alone.
 //!
@@ -745,9 +745,10 @@ fn open_for_resume(bag_dir: &Path) -> anyhow::Result<(BagWriter, Vec<usize>)> {
 
 /// Each complete condition's wrench samples, from the file its `condition/NNN` record is in
 /// (a condition cut off by a kill may have left samples in an earlier file).
-fn wrench_samples(
-    bag_dir: &Path,
-) -> anyhow::Result<(BTreeMap<usize, Recorded>, Vec<Vec<analysis::Sample>>)> {
+/// Complete conditions and the samples of every file of a bag.
+type RecordedSamples = (BTreeMap<usize, Recorded>, Vec<Vec<analysis::Sample>>);
+
+fn wrench_samples(bag_dir: &Path) -> anyhow::Result<RecordedSamples> {
     let files = complete_conditions(bag_dir)?;
     let by_file = analysis::read_samples_by_file(bag_dir, crate::topics::WRENCH_BATCH)?;
     Ok((files, by_file))
