@@ -49,28 +49,46 @@ pub struct Calibration {
 }
 
 impl Default for Calibration {
+    /// [`Calibration::default_gamma_like`]: a transducer sized to the RoboFly's loads.
     fn default() -> Self {
-        Calibration::default_mini40_like()
+        Calibration::default_gamma_like()
     }
 }
 
 impl Calibration {
-    /// The default calibration: an illustrative (not a real sensor's) three-beam transducer rated
-    /// like a 40 N / 2 N·m sensor (Fx, Fy ±40 N, Fz ±120 N, Tx, Ty, Tz ±2 N·m).
+    /// An illustrative (not a real sensor's) three-beam transducer rated like a 40 N / 2 N·m
+    /// sensor (Fx, Fy ±40 N, Fz ±120 N, Tx, Ty, Tz ±2 N·m).
     ///
     /// Three radial beams at 90°, 210°, 330° each carry a gauge in vertical bending (even
     /// channels: Fz, Tx, Ty) and one in lateral bending (odd channels: Fx, Fy, Tz); each axis's
     /// rated load gives at most 5 V on a gauge, and a fixed ≈ 2 % cross-coupling pattern stands in
     /// for manufacturing imperfection. The matrix is the inverse of that gauge-sensitivity model.
     pub fn default_mini40_like() -> Self {
-        let s = default_sensitivity();
+        Self::three_beam([40.0, 40.0, 120.0, 2.0, 2.0, 2.0], "SIM-0001")
+    }
+
+    /// The default calibration: the same illustrative three-beam model rated like a
+    /// 130 N / 10 N·m sensor (Fx, Fy ±130 N, Fz ±400 N, Tx, Ty, Tz ±10 N·m — the ranges of
+    /// an ATI Gamma SI-130-10). The sensor sits 0.35 m above the wing joints, so the wings'
+    /// loads reach it with a long lever: the default sweep's tared peaks are 20 N (Fz) and
+    /// 4.1 N·m (Ty), twice the rated torque of a 40 N / 2 N·m transducer, which would then
+    /// be over range in every condition. A lab sizes the transducer to the loads; so does
+    /// this default. The smaller sensor stays available as
+    /// [`Calibration::default_mini40_like`].
+    pub fn default_gamma_like() -> Self {
+        Self::three_beam([130.0, 130.0, 400.0, 10.0, 10.0, 10.0], "SIM-0002")
+    }
+
+    /// A three-beam transducer model with rated ranges `max` (N, N·m).
+    fn three_beam(max: [f64; 6], serial: &str) -> Self {
+        let s = default_sensitivity(max);
         // The model matrix is well-conditioned by construction (two decoupled 3×3 blocks plus 2 %
         // coupling), so the inverse exists; fall back to the identity only to avoid a panic path.
         let c = s.try_inverse().unwrap_or_else(Matrix6::identity);
         Calibration {
             matrix: to_rows(&c),
-            max: [40.0, 40.0, 120.0, 2.0, 2.0, 2.0],
-            serial: "SIM-0001".to_owned(),
+            max,
+            serial: serial.to_owned(),
             source: "default".to_owned(),
         }
     }
@@ -399,9 +417,9 @@ fn to_rows(m: &Matrix6<f64>) -> [[f64; 6]; 6] {
     std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
 }
 
-/// Gauge sensitivity of the default transducer model (V per N, V per N·m).
-fn default_sensitivity() -> Matrix6<f64> {
-    let max = [40.0, 40.0, 120.0, 2.0, 2.0, 2.0];
+/// Gauge sensitivity of the three-beam transducer model with rated ranges `max` (V per N,
+/// V per N·m): the rated load of an axis gives 5 V on its gauges.
+fn default_sensitivity(max: [f64; 6]) -> Matrix6<f64> {
     let full_v = 5.0;
     let mut s = Matrix6::zeros();
     for k in 0..3 {
