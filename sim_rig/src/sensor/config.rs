@@ -44,7 +44,9 @@ impl Default for SensorConfig {
             calibration: None,
             anti_alias: Some(LowPassConfig::default()),
             mount_resonance: Some(ResonanceConfig::default()),
-            noise_std: [0.01, 0.01, 0.02, 2.5e-4, 2.5e-4, 2.5e-4],
+            // Gauge noise is a voltage: in output units it scales with the rated range of the
+            // default transducer (130 N, 400 N, 10 N·m): 2.5e-4, 1.7e-4 and 1.25e-4 of it.
+            noise_std: [0.0325, 0.0325, 0.0667, 1.25e-3, 1.25e-3, 1.25e-3],
             bias: BiasConfig::default(),
             adc: Some(AdcConfig::default()),
             faults: Vec::new(),

@@ -122,6 +122,7 @@ fn same_seed_bit_identical_other_seed_differs() {
 fn saturation_flags_per_channel() {
     let cfg = SensorConfig {
         adc: Some(AdcConfig::default()),
+        calibration: Some(Calibration::default_mini40_like()),
         ..SensorConfig::ideal()
     };
     let mut s = ForceTorqueSensor::new(cfg.clone(), 3).unwrap();
@@ -493,7 +494,9 @@ fn default_sensor_at_rest_is_realistic() {
     // Untared: the power-up offset shows.
     let (m, sd) = mean_std(samples.iter().map(|x| x.wrench[2]));
     assert!((m - 2.0).abs() < 0.01, "{m}");
-    assert!(sd > 0.01 && sd < 0.04, "{sd}");
+    // The noise is the configured gauge noise, low-passed by the anti-alias filter.
+    let sigma = SensorConfig::default().noise_std[2];
+    assert!(sd > 0.5 * sigma && sd < 2.0 * sigma, "{sd} vs σ {sigma}");
 }
 
 #[test]
@@ -540,7 +543,10 @@ proptest! {
 fn over_range_is_judged_on_the_untared_load() {
     // A 100 N preload on Fz (rated ±120 N), tared away; then 30 N more: the reading is 30 N,
     // but the transducer carries 130 N and must say so. Without the preload 30 N is in range.
-    let cfg = SensorConfig::ideal();
+    let cfg = SensorConfig {
+        calibration: Some(Calibration::default_mini40_like()),
+        ..SensorConfig::ideal()
+    };
     let mut s = ForceTorqueSensor::new(cfg.clone(), 3).unwrap();
     let mut t = 0.0;
     for k in 0..20 {
