@@ -165,6 +165,9 @@ pub enum Command {
     ValidateSeed(ValidateSeedArgs),
     /// Run a maneuver sweep against the built-in simulated rig over ROS 2, record and report.
     Sweep(SweepArgs),
+    /// Run the simulated rig as a long-running ROS 2 (or iceoryx2) node that any controller —
+    /// `robofly sweep --external-rig` or a lab's own node — can drive.
+    Rig(RigArgs),
     /// Inspect or repair a recording (rosbag2 folder).
     Bag(BagArgs),
 }
@@ -219,10 +222,63 @@ pub struct SweepArgs {
     /// private network namespace with only the loopback, so no DDS packet leaves the machine.
     #[arg(long)]
     pub host_network: bool,
+    /// Drive a rig node that is already on the graph (`robofly rig`, or a real RoboFly driver
+    /// implementing docs/ros2-interface.md) instead of the built-in simulated rig. Runs in the
+    /// caller's network namespace (the rig must be reachable from it).
+    #[arg(long)]
+    pub external_rig: bool,
+    /// Namespace of the external rig's topics and services.
+    #[arg(long, default_value = "/robofly", requires = "external_rig")]
+    pub namespace: String,
     /// Continue an interrupted run in DIR: rerun only the conditions that are not complete,
     /// with the run's own saved definition (`DIR/sweep.toml`, `DIR/rig.toml`).
     #[arg(long, value_name = "DIR", conflicts_with = "out")]
     pub resume: Option<PathBuf>,
+}
+
+/// Transport of a standalone rig node.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TransportChoice {
+    /// ROS 2 over DDS.
+    Ros2,
+    /// iceoryx2 shared memory (same host).
+    Iceoryx2,
+}
+
+/// `robofly rig`.
+#[derive(Debug, Args)]
+pub struct RigArgs {
+    /// Rig configuration (TOML).
+    #[arg(long, default_value = "config/rig/robofly.toml")]
+    pub config: PathBuf,
+    /// Servo calibration tables of the left and right wing (TOML), replacing the config's.
+    #[arg(long, num_args = 2, value_names = ["LEFT", "RIGHT"])]
+    pub servo_calibration: Option<Vec<PathBuf>>,
+    /// Lock-step simulated time (advances only when setpoints cover the next step) instead of
+    /// real time.
+    #[arg(long)]
+    pub lock_step: bool,
+    /// Seed of the simulator's random streams.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Namespace of the rig's topics and services (two rigs side by side need two).
+    #[arg(long, default_value = "/robofly")]
+    pub namespace: String,
+    /// Transport.
+    #[arg(long, value_enum, default_value = "ros2")]
+    pub transport: TransportChoice,
+    /// Stop after this much rig time (s); default: until SIGINT/SIGTERM.
+    #[arg(long, value_parser = positive_seconds)]
+    pub max_time_s: Option<f64>,
+}
+
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|e| format!("{s:?}: {e}"))?;
+    if v.is_finite() && v > 0.0 && v <= 1e7 {
+        Ok(v)
+    } else {
+        Err(format!("{s} s must be in (0, 1e7] s"))
+    }
 }
 
 /// Output format of a wingbeat.

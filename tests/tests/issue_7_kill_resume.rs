@@ -49,6 +49,8 @@ fn child_main() -> bool {
         sweep: PathBuf::from(parts[0]),
         out: opt(parts[1]),
         host_network: false,
+        external_rig: false,
+        namespace: "/robofly".to_string(),
         resume: opt(parts[2]),
     };
     let code = match robofly::commands::sweep::run(&args) {

@@ -8,6 +8,7 @@ pub use common::describe as describe_maneuver;
 pub mod fit;
 pub mod maneuver;
 pub mod predict;
+pub mod rig;
 pub mod scale;
 pub mod sweep;
 pub mod validate_seed;
@@ -22,5 +23,6 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::ValidateSeed(a) => validate_seed::run(&a),
         Command::Sweep(a) => sweep::run(&a),
         Command::Bag(a) => bag::run(&a),
+        Command::Rig(a) => rig::run(&a),
     }
 }

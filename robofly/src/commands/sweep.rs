@@ -51,7 +51,11 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
         None => SweepPlan::load(&args.sweep)?,
     };
     let kind = plan.cfg.transport_kind().map_err(anyhow::Error::msg)?;
-    if kind == TransportKind::Ros2 && !args.host_network && !crate::netns::is_isolated() {
+    if kind == TransportKind::Ros2
+        && !args.host_network
+        && !args.external_rig
+        && !crate::netns::is_isolated()
+    {
         // Replaces this process on success.
         crate::netns::reexec_isolated()?;
     }
@@ -78,6 +82,9 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
             SweepRun::create(plan, &out)?
         }
     };
+    if args.external_rig {
+        run.use_external_rig(&args.namespace)?;
+    }
     let pending = run.pending().len();
     progress!(
         "sweep `{}`: {} conditions, {} to run → {}",

@@ -255,6 +255,8 @@ pub struct SweepRun {
     bag: Option<BagWriter>,
     /// Run against a rig node already on the graph instead of the built-in one.
     external_rig: bool,
+    /// The rig's topic names.
+    topics: crate::topics::Topics,
     /// Conditions already complete in the bag (from an earlier, interrupted run).
     done_before: Vec<usize>,
 }
@@ -287,6 +289,7 @@ impl SweepRun {
             out_dir: out_dir.to_path_buf(),
             bag: Some(bag),
             external_rig: false,
+            topics: crate::topics::Topics::default(),
             done_before: Vec::new(),
         })
     }
@@ -307,6 +310,7 @@ impl SweepRun {
             out_dir: out_dir.to_path_buf(),
             bag: Some(bag),
             external_rig: false,
+            topics: crate::topics::Topics::default(),
             done_before,
         })
     }
@@ -321,10 +325,18 @@ impl SweepRun {
         &self.out_dir
     }
 
-    /// Stream to a rig node that is already on the graph (`robofly rig`, or a real RoboFly
-    /// driver implementing docs/ros2-interface.md) instead of starting the built-in one.
-    pub fn use_external_rig(&mut self) {
+    /// Stream to a rig node that is already on the graph under `namespace` (`robofly rig`,
+    /// or a real RoboFly driver implementing docs/ros2-interface.md) instead of starting the
+    /// built-in one.
+    pub fn use_external_rig(&mut self, namespace: &str) -> anyhow::Result<()> {
+        let topics = crate::topics::Topics::new(namespace)
+            .with_context(|| format!("namespace {namespace:?}"))?;
+        if let Some(bag) = self.bag.as_mut() {
+            controller::stream::add_recorded_topics(bag, &topics)?;
+        }
+        self.topics = topics;
         self.external_rig = true;
+        Ok(())
     }
 
     /// The conditions still to run.
@@ -354,6 +366,7 @@ impl SweepRun {
         );
         let scfg = StreamConfig {
             control_rate_hz: self.plan.cfg.control_rate_hz,
+            topics: self.topics.clone(),
             ..StreamConfig::default()
         };
         let result = match kind {
@@ -535,7 +548,7 @@ impl SweepRun {
         complete.sort_unstable();
         complete.dedup();
         let bag_dir = summary.dir.clone();
-        let (files, by_file) = wrench_samples(&bag_dir)?;
+        let (files, by_file) = wrench_samples(&bag_dir, &self.topics.wrench_batch)?;
         let complete: Vec<usize> = complete
             .into_iter()
             .filter(|i| files.contains_key(i))
@@ -748,8 +761,8 @@ fn open_for_resume(bag_dir: &Path) -> anyhow::Result<(BagWriter, Vec<usize>)> {
 /// Complete conditions and the samples of every file of a bag.
 type RecordedSamples = (BTreeMap<usize, Recorded>, Vec<Vec<analysis::Sample>>);
 
-fn wrench_samples(bag_dir: &Path) -> anyhow::Result<RecordedSamples> {
+fn wrench_samples(bag_dir: &Path, topic: &str) -> anyhow::Result<RecordedSamples> {
     let files = complete_conditions(bag_dir)?;
-    let by_file = analysis::read_samples_by_file(bag_dir, crate::topics::WRENCH_BATCH)?;
+    let by_file = analysis::read_samples_by_file(bag_dir, topic)?;
     Ok((files, by_file))
 }

@@ -373,9 +373,16 @@ impl<M: RosMessage> Subscriber<M> for RosSub<M> {
             }
             // Edge-triggered readiness; cap the wait so that a sample that arrived between
             // take() and poll() is picked up promptly anyway.
-            self.poll
+            // A signal (SIGINT/SIGTERM asking the node to stop) interrupts the wait: that is
+            // no error, the caller sees no message and checks its stop flag.
+            match self
+                .poll
                 .poll(&mut self.events, Some(left.min(Duration::from_millis(2))))
-                .map_err(|e| self.err(e))?;
+            {
+                Ok(()) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => return Ok(None),
+                Err(e) => return Err(self.err(e)),
+            }
         }
     }
 }

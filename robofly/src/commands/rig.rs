@@ -1,0 +1,101 @@
+//! `robofly rig`: the simulated rig as a standalone, long-running node. It runs in the
+//! caller's network namespace like any ROS 2 node (use `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`
+//! to keep it on this host), parks the wings and exits cleanly on SIGINT/SIGTERM.
+
+use std::io::Write as _;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+use anyhow::Context as _;
+use kinematics::wingbeat::Wing;
+
+use crate::cli::{RigArgs, TransportChoice};
+use crate::rig::{ClockMode, RigNodeConfig};
+use crate::topics::Topics;
+use crate::transport::TransportKind;
+use crate::transport::ros2::NetworkConfig;
+
+/// Run `robofly rig`.
+pub fn run(args: &RigArgs) -> anyhow::Result<()> {
+    let path = &args.config;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut rig = sim_rig::config::RigConfig::from_toml_str(&text, &path.display().to_string())?;
+    if let Some(files) = &args.servo_calibration {
+        for (wing, file) in Wing::BOTH.into_iter().zip(files) {
+            let t = std::fs::read_to_string(file)
+                .with_context(|| format!("reading {}", file.display()))?;
+            rig.load_calibration(wing, &t, &file.display().to_string())?;
+        }
+    }
+    let topics = Topics::new(&args.namespace)
+        .with_context(|| format!("--namespace {:?}", args.namespace))?;
+    let cfg = RigNodeConfig {
+        mode: if args.lock_step {
+            ClockMode::LockStep
+        } else {
+            ClockMode::RealTime
+        },
+        sensor_rate_hz: rig.sensor.sample_rate_hz,
+        max_time_s: args.max_time_s,
+        topics: topics.clone(),
+        ..RigNodeConfig::default()
+    };
+    let kind = match args.transport {
+        TransportChoice::Ros2 => TransportKind::Ros2,
+        TransportChoice::Iceoryx2 => TransportKind::Iceoryx2,
+    };
+    let net = NetworkConfig::from_env()?;
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, stop.clone())?;
+    }
+    let line = format!(
+        "robofly rig: node {ns}/rig on {transport}, {mode}; ROS_DOMAIN_ID {domain}, {reach}; \
+         topics {w}, {wb}, {js}, {sp}, /diagnostics, /clock; services {bs}, {ta}, {pa}, {es}",
+        ns = topics.namespace,
+        transport = match kind {
+            TransportKind::Ros2 => "ROS 2",
+            TransportKind::Iceoryx2 => "iceoryx2 (this host)",
+        },
+        mode = if args.lock_step {
+            "lock-step"
+        } else {
+            "real time"
+        },
+        domain = net.domain_id,
+        reach = if net.localhost_only {
+            "localhost only"
+        } else {
+            "every interface of this network namespace"
+        },
+        w = topics.wrench,
+        wb = topics.wrench_batch,
+        js = topics.joint_states,
+        sp = topics.joint_setpoints,
+        bs = topics.begin_segment,
+        ta = topics.tare,
+        pa = topics.park,
+        es = topics.emergency_stop,
+    );
+    let (tx, rx) = std::sync::mpsc::channel();
+    let announce = std::thread::spawn(move || {
+        if rx.recv().is_ok() {
+            let _ = writeln!(std::io::stderr(), "{line}");
+        }
+    });
+    let report = crate::rig::run_rig_sim(kind, net, &cfg, rig, args.seed, stop, Some(tx))?;
+    let _ = announce.join();
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "robofly rig: stopped after {} steps; {} segments, {} chunks accepted, {} refused, {} foreign; {} faults",
+        report.steps,
+        report.segments,
+        report.chunks,
+        report.refused_chunks,
+        report.foreign_chunks,
+        report.underruns
+    )?;
+    Ok(())
+}

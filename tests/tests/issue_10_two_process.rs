@@ -1,0 +1,243 @@
+//! Issue 10: the rig as its own program on a ROS 2 graph.
+//!
+//! * `robofly rig --lock-step` in one process and `robofly sweep --external-rig` in another
+//!   complete a short sweep whose results.csv equals the in-process sweep's byte for byte.
+//! * Two rigs under two namespaces run side by side, each driven by its own controller: both
+//!   sweeps give their in-process results and neither rig saw a foreign setpoint chunk.
+//!
+//! The test re-executes itself in a private network namespace with only `lo`; inside it, the
+//! rigs and the external sweeps are further re-executions of this test binary in a role
+//! (`ROBOFLY_TWO_PROCESS_ROLE`), i.e. separate processes with their own DDS participants.
+
+use std::io::Read as _;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+use clap::Parser as _;
+
+const ROLE: &str = "ROBOFLY_TWO_PROCESS_ROLE";
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// A short sweep: the baseline and `maneuvers` at full strength, 3 wingbeats each.
+fn sweep_file(dir: &Path, name: &str, maneuvers: &str) -> PathBuf {
+    let rig = repo().join("config/rig/robofly.toml");
+    let text = format!(
+        "name = {name:?}\nmaneuvers = [{maneuvers}]\nfractions = [1.0]\nwingbeats = 3\n\
+         discard = 1\nblend_s = 1.0\nblend_out_s = 1.0\nrig = {:?}\n",
+        rig.display().to_string()
+    );
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, text).expect("write sweep");
+    p
+}
+
+/// Runs `robofly ARGS…` in this process, as `main` would, and exits with its code.
+fn run_role(args: &str) -> ! {
+    let argv = std::iter::once("robofly").chain(args.split('\t'));
+    let cli = robofly::cli::Cli::parse_from(argv);
+    let code = match robofly::commands::run(cli.command) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            e.downcast_ref::<robofly::commands::sweep::SweepFailure>()
+                .map_or(1, |f| i32::from(f.exit_code()))
+        }
+    };
+    std::process::exit(code);
+}
+
+/// This test binary re-executed (in the current network namespace) as `robofly ARGS…`.
+fn spawn_role(test: &str, args: &[&str]) -> Child {
+    Command::new(std::env::current_exe().expect("current exe"))
+        .args(["--exact", test, "--nocapture", "--test-threads=1"])
+        .env(ROLE, args.join("\t"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn role")
+}
+
+/// Re-executes the test in a private namespace; true in the parent (which asserted the
+/// child's success), false inside the namespace.
+fn isolate(test: &str) -> bool {
+    if let Ok(args) = std::env::var(ROLE) {
+        run_role(&args);
+    }
+    if robofly::netns::is_isolated() {
+        return false;
+    }
+    let out = robofly::netns::command(std::env::current_exe().expect("current exe"))
+        .args(["--exact", test, "--nocapture", "--test-threads=1"])
+        .output()
+        .expect("run in a private network namespace");
+    assert!(
+        out.status.success(),
+        "isolated run failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    true
+}
+
+/// `robofly rig --lock-step` with the default rig (the sweep files' rig) under `namespace`.
+fn spawn_rig(test: &str, namespace: &str) -> Child {
+    let config = repo().join("config/rig/robofly.toml").display().to_string();
+    spawn_role(
+        test,
+        &[
+            "rig",
+            "--lock-step",
+            "--namespace",
+            namespace,
+            "--config",
+            &config,
+        ],
+    )
+}
+
+fn in_process_sweep(sweep: &Path, out: &Path) {
+    let args = robofly::cli::SweepArgs {
+        sweep: sweep.to_path_buf(),
+        out: Some(out.to_path_buf()),
+        host_network: false,
+        external_rig: false,
+        namespace: "/robofly".to_string(),
+        resume: None,
+    };
+    robofly::commands::sweep::run(&args).expect("in-process sweep");
+}
+
+/// Stop a rig process with SIGTERM; its stdout (the closing report) after a clean exit.
+fn stop_rig(mut rig: Child) -> String {
+    let pid = rig.id().to_string();
+    let killed = Command::new("kill")
+        .args(["-TERM", &pid])
+        .status()
+        .expect("kill");
+    assert!(killed.success());
+    let status = rig.wait().expect("wait rig");
+    let mut out = String::new();
+    let mut err = String::new();
+    rig.stdout
+        .take()
+        .expect("stdout")
+        .read_to_string(&mut out)
+        .expect("read");
+    rig.stderr
+        .take()
+        .expect("stderr")
+        .read_to_string(&mut err)
+        .expect("read");
+    assert!(status.success(), "rig exited with {status}:\n{out}\n{err}");
+    assert!(
+        err.contains("robofly rig: node"),
+        "the rig says where it listens:\n{err}"
+    );
+    out
+}
+
+fn finish(sweep: Child, what: &str) {
+    let o = sweep.wait_with_output().expect("wait sweep");
+    assert!(
+        o.status.success(),
+        "{what} exited with {}:\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+fn results(dir: &Path) -> String {
+    std::fs::read_to_string(dir.join("results.csv")).expect("results.csv")
+}
+
+/// The rig's closing line says how many chunks it accepted and that none were foreign.
+fn assert_no_crosstalk(report: &str, namespace: &str) {
+    let line = report
+        .lines()
+        .find(|l| l.contains("robofly rig: stopped"))
+        .unwrap_or_else(|| panic!("no closing report from {namespace}:\n{report}"));
+    assert!(
+        line.contains(" 0 refused, 0 foreign"),
+        "{namespace}: {line}"
+    );
+    assert!(line.contains("2 segments"), "{namespace}: {line}");
+}
+
+#[test]
+fn external_rig_process_gives_the_in_process_results() {
+    const TEST: &str = "external_rig_process_gives_the_in_process_results";
+    if isolate(TEST) {
+        return;
+    }
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let sweep = sweep_file(tmp.path(), "two", "\"fz_up\"");
+    in_process_sweep(&sweep, &tmp.path().join("in"));
+
+    let rig = spawn_rig(TEST, "/robofly");
+    let ext = tmp.path().join("ext");
+    let s = spawn_role(
+        TEST,
+        &[
+            "sweep",
+            &sweep.display().to_string(),
+            "--external-rig",
+            "--out",
+            &ext.display().to_string(),
+        ],
+    );
+    finish(s, "external sweep");
+    let report = stop_rig(rig);
+    assert_no_crosstalk(&report, "/robofly");
+    assert_eq!(results(&ext), results(&tmp.path().join("in")));
+}
+
+#[test]
+fn two_namespaced_rigs_side_by_side() {
+    const TEST: &str = "two_namespaced_rigs_side_by_side";
+    if isolate(TEST) {
+        return;
+    }
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let sweeps = [
+        ("/rig_a", sweep_file(tmp.path(), "a", "\"fz_up\"")),
+        ("/rig_b", sweep_file(tmp.path(), "b", "\"mz\"")),
+    ];
+    let rigs: Vec<Child> = sweeps.iter().map(|(ns, _)| spawn_rig(TEST, ns)).collect();
+    let runs: Vec<(Child, PathBuf)> = sweeps
+        .iter()
+        .map(|(ns, file)| {
+            let out = tmp.path().join(format!("ext{}", ns.replace('/', "_")));
+            let child = spawn_role(
+                TEST,
+                &[
+                    "sweep",
+                    &file.display().to_string(),
+                    "--external-rig",
+                    "--namespace",
+                    ns,
+                    "--out",
+                    &out.display().to_string(),
+                ],
+            );
+            (child, out)
+        })
+        .collect();
+    let outs: Vec<PathBuf> = runs
+        .into_iter()
+        .map(|(child, out)| {
+            finish(child, &out.display().to_string());
+            out
+        })
+        .collect();
+    for (rig, (ns, _)) in rigs.into_iter().zip(&sweeps) {
+        assert_no_crosstalk(&stop_rig(rig), ns);
+    }
+    for ((ns, file), ext) in sweeps.iter().zip(&outs) {
+        let own = tmp.path().join(format!("in{}", ns.replace('/', "_")));
+        in_process_sweep(file, &own);
+        assert_eq!(results(ext), results(&own), "{ns}");
+    }
+}
