@@ -89,6 +89,41 @@ fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
             }
             let report = std::fs::read_to_string(out.join("report.md")).expect("report");
             assert!(report.contains("## fz_up") && report.contains("## mz"));
+            // The truth decomposition: every condition's replay equals its recording bit for
+            // bit, and on the ideal rig the quasi-steady term is the whole measurement.
+            let dec =
+                std::fs::read_to_string(out.join("decomposition.csv")).expect("decomposition");
+            let mut rows = 0;
+            for line in dec.lines().skip(1) {
+                let f: Vec<&str> = line.split(',').collect();
+                assert_eq!(f.len(), 10, "{line}");
+                assert_eq!(f[9], "true", "replay differs: {line}");
+                let v: Vec<f64> = f[2..9].iter().map(|x| x.parse().expect("number")).collect();
+                for (k, term) in v[1..6].iter().enumerate() {
+                    assert_eq!(*term, 0.0, "term {} of an ideal rig: {line}", k + 1);
+                }
+                let r = o
+                    .results
+                    .iter()
+                    .find(|r| r.name == f[0])
+                    .expect("condition");
+                let comp = ["Fx*", "Fy*", "Fz*", "Mx*", "My*", "Mz*"]
+                    .iter()
+                    .position(|c| *c == f[1])
+                    .expect("component");
+                let meas = r.measured_star[comp];
+                // What the ideal transducer adds is its sampling of the 1 kHz steps (the
+                // sample instants against the step ends): < 1e-3 of the condition's largest
+                // increment.
+                let scale = r.measured_star.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+                assert!(
+                    (v[0] - meas).abs() <= 1e-3 * scale,
+                    "QS term {} against measured {meas:e} (largest {scale:e}): {line}",
+                    v[0]
+                );
+                rows += 1;
+            }
+            assert_eq!(rows, 3 * 6);
             // Every sensor sample of every condition's window was in the recording (the
             // analysis refuses gaps); the count covers all three conditions.
             assert!(o.samples > 3 * 3 * 3000, "{} samples", o.samples);

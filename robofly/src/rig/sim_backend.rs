@@ -62,8 +62,14 @@ fn angles(sp: &JointSetpoint) -> PerWing<PerAngle<f64>> {
     })
 }
 
-impl RigBackend for SimRigBackend {
-    fn step(&mut self, sp: &JointSetpoint, dt_s: f64) -> RigSample {
+impl SimRigBackend {
+    /// [`RigBackend::step`], also returning the simulator's truth loads of the step (each
+    /// term, sensor frame) — what the hardware cannot report; `None` if the step failed.
+    pub fn step_with_truth(
+        &mut self,
+        sp: &JointSetpoint,
+        dt_s: f64,
+    ) -> (RigSample, Option<sim_rig::rig::TruthLoads>) {
         let cmd = match self.rig.motor_map().commands(&angles(sp)) {
             Ok(c) => c,
             Err(_) => {
@@ -76,11 +82,12 @@ impl RigBackend for SimRigBackend {
             Ok(m) => m,
             Err(_) => {
                 self.step_errors += 1;
-                return RigSample {
+                let held = RigSample {
                     saturated: true,
                     flags: flags::HELD,
                     ..self.last
                 };
+                return (held, None);
             }
         };
         let mut s = self.last;
@@ -116,7 +123,13 @@ impl RigBackend for SimRigBackend {
         }
         s.saturated = s.flags & (flags::SENSOR_SATURATED | flags::ACTUATOR_LIMITED) != 0;
         self.last = s;
-        s
+        (s, Some(m.truth))
+    }
+}
+
+impl RigBackend for SimRigBackend {
+    fn step(&mut self, sp: &JointSetpoint, dt_s: f64) -> RigSample {
+        self.step_with_truth(sp, dt_s).0
     }
 
     fn reset(&mut self, seed: u64) -> bool {

@@ -10,6 +10,7 @@
 //! and report of every complete condition — also after an error or a signal).
 
 pub mod config;
+pub mod decompose;
 pub mod schedule;
 
 pub use config::{Condition, LIMIT_MARGIN_DEG, SweepConfig, describe_maneuver};
@@ -66,6 +67,8 @@ pub mod files {
     pub const RIG: &str = "rig.toml";
     /// The rosbag2 folder.
     pub const BAG: &str = "bag";
+    /// The truth-term decomposition (built-in simulated rig only).
+    pub const DECOMPOSITION_CSV: &str = "decomposition.csv";
 }
 
 impl SweepPlan {
@@ -612,10 +615,18 @@ impl SweepRun {
             ));
         }
         let out = &self.out_dir;
-        write_atomic(
-            &out.join("report.md"),
-            analysis::render_markdown(&results, &header).as_bytes(),
-        )?;
+        let mut report = analysis::render_markdown(&results, &header);
+        if !self.external_rig && !results.is_empty() {
+            // The built-in rig's truth, by replay (see `decompose`).
+            let d = decompose::decompose(plan, &recorded, &by_file, &results)?;
+            report.push('\n');
+            report.push_str(&decompose::render_markdown(&d, &results));
+            write_atomic(
+                &out.join(files::DECOMPOSITION_CSV),
+                decompose::render_csv(&d).as_bytes(),
+            )?;
+        }
+        write_atomic(&out.join("report.md"), report.as_bytes())?;
         write_atomic(
             &out.join("results.csv"),
             analysis::render_csv(&results).as_bytes(),
