@@ -126,6 +126,7 @@ fn child_process_writer() {
         BagOptions {
             chunk_bytes: 4096,
             max_chunk_age: Some(Duration::from_millis(20)),
+            ..BagOptions::default()
         },
     )
     .unwrap();

@@ -28,6 +28,7 @@ fn small_chunks() -> BagOptions {
     BagOptions {
         chunk_bytes: 512,
         max_chunk_age: None,
+        ..BagOptions::default()
     }
 }
 
@@ -204,20 +205,36 @@ fn a_live_writer_is_not_repaired_or_appended_to() {
         Err(RecordError::InUse(_))
     ));
     drop(w);
-    // Another test thread of this process may fork a child (it runs `ip`, `python`, …) at the
-    // moment the writer's file is open: the child holds a copy of the locked descriptor until
-    // its `exec` closes it (close-on-exec). That is the lock working, not a leak, so wait for
-    // the exec rather than fail on it.
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(5);
-    loop {
-        match BagWriter::append(&dir) {
-            Ok(_) => break,
-            Err(RecordError::InUse(_)) if std::time::Instant::now() < deadline => {
-                std::thread::sleep(std::time::Duration::from_millis(5));
-            }
-            Err(e) => panic!("append after the writer is gone: {e}"),
+    // The writer unlocks the file explicitly when it finishes: a child that another test
+    // thread forks meanwhile (it runs `ip`, `python`, …) holds a copy of the descriptor until
+    // its exec, but no longer the lock.
+    BagWriter::append(&dir).expect("append after the writer is gone");
+}
+
+/// A forked child that has not exec'd yet holds a copy of the writer's descriptor; the
+/// finished writer must not leave the lock with it.
+#[test]
+fn a_forked_child_does_not_keep_the_lock() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("bag");
+    let w = BagWriter::create(&dir).unwrap();
+    // SAFETY: the child only sleeps and exits (async-signal-safe calls), never returns into
+    // the test harness.
+    let pid = unsafe { libc::fork() };
+    assert!(pid >= 0, "fork");
+    if pid == 0 {
+        unsafe {
+            libc::sleep(3);
+            libc::_exit(0);
         }
     }
+    w.finish().unwrap();
+    let appended = BagWriter::append(&dir);
+    unsafe {
+        libc::kill(pid, libc::SIGKILL);
+        libc::waitpid(pid, std::ptr::null_mut(), 0);
+    }
+    appended.expect("append while a fork of the writer's process still holds its descriptor");
 }
 
 #[test]
@@ -380,6 +397,7 @@ fn small_bag() -> (Vec<u8>, Contents) {
         BagOptions {
             chunk_bytes: 300,
             max_chunk_age: None,
+            ..BagOptions::default()
         },
     )
     .unwrap();
@@ -515,6 +533,7 @@ fn old_chunks_are_closed_by_age() {
         BagOptions {
             chunk_bytes: 1 << 30,
             max_chunk_age: Some(std::time::Duration::ZERO),
+            ..BagOptions::default()
         },
     )
     .unwrap();

@@ -92,7 +92,7 @@ pub fn recover<R: Read, W: Write + Seek>(
     let mut w = mcap::WriteOptions::new()
         .profile(profile)
         .library(library)
-        .compression(None)
+        .compression(Some(mcap::Compression::Zstd))
         .chunk_size(Some(chunk_bytes.max(1)))
         .create(output)
         .map_err(mcap_err)?;

@@ -31,6 +31,9 @@ pub struct BagOptions {
     /// Longest a chunk stays open (wall-clock time since its first record), so that a slow
     /// stream loses at most this much to a kill. `None`: only `chunk_bytes` closes chunks.
     pub max_chunk_age: Option<Duration>,
+    /// Compress chunks with zstd; default true (every MCAP reader, rosbag2's `mcap` storage
+    /// plugin and the Python `mcap`/`rosbags` packages read it). False writes plain chunks.
+    pub zstd: bool,
 }
 
 impl Default for BagOptions {
@@ -38,6 +41,7 @@ impl Default for BagOptions {
         BagOptions {
             chunk_bytes: 1 << 20,
             max_chunk_age: Some(Duration::from_secs(1)),
+            zstd: true,
         }
     }
 }
@@ -175,7 +179,7 @@ impl BagWriter {
         let mut writer = mcap::WriteOptions::new()
             .profile("ros2")
             .library(concat!("robofly ", env!("CARGO_PKG_VERSION")))
-            .compression(None)
+            .compression(options.zstd.then_some(mcap::Compression::Zstd))
             .chunk_size(Some(options.chunk_bytes.max(1)))
             .create(BufWriter::with_capacity(1 << 16, file))
             .map_err(|source| RecordError::Mcap {
@@ -468,6 +472,7 @@ impl BagWriter {
         // metadata.yaml even when the .mcap could not be finished (repair can still recover
         // its complete chunks, and the folder stays a rosbag2 folder).
         let yaml = self.write_yaml(true);
+        unlock(&self.file);
         self.finished = true;
         result?;
         yaml?;
@@ -537,8 +542,19 @@ pub(crate) fn try_lock(file: &File) -> std::io::Result<bool> {
     }
 }
 
-/// Fail with [`RecordError::InUse`] if a live writer holds `path` (the lock is released
-/// again when the probe closes the file).
+/// Release the lock of [`try_lock`] explicitly. Closing the descriptor is not enough: a child
+/// that another thread forks at that moment holds a copy of the descriptor (and with it the
+/// lock, which belongs to the open file) until its `exec` closes it, and a writer or probe
+/// started in between would find the file "in use".
+pub(crate) fn unlock(file: &File) {
+    use std::os::fd::AsRawFd;
+    // SAFETY: flock on a file descriptor that `file` keeps open for the duration of the call.
+    // Unlocking a file this process does not lock is a no-op.
+    unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_UN) };
+}
+
+/// Fail with [`RecordError::InUse`] if a live writer holds `path` (the probe's lock is
+/// released again at once).
 pub(crate) fn ensure_unlocked(path: &Path) -> Result<(), RecordError> {
     let io = |source| RecordError::Io {
         path: path.to_path_buf(),
@@ -546,6 +562,7 @@ pub(crate) fn ensure_unlocked(path: &Path) -> Result<(), RecordError> {
     };
     let f = File::open(path).map_err(io)?;
     if try_lock(&f).map_err(io)? {
+        unlock(&f);
         Ok(())
     } else {
         Err(RecordError::InUse(path.to_path_buf()))
