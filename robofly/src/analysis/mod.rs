@@ -240,6 +240,8 @@ pub struct ConditionResult {
     pub axis: Option<usize>,
     /// Fraction of the maneuver's maximum requested.
     pub fraction: f64,
+    /// The variant (`full`, `stroke_only`, `deviation_only`, `rotation_only`).
+    pub variant: String,
     /// Target F*/M* on the axis after rig-limit reduction (seed units, §9.1).
     pub target: f64,
     /// Scale applied to the deviation by the rig-limit check (1 = as requested).
@@ -266,6 +268,8 @@ pub struct ConditionInput {
     pub maneuver: Option<Maneuver>,
     /// Fraction of the maximum requested.
     pub fraction: f64,
+    /// The variant.
+    pub variant: String,
     /// Target on the axis after limit scaling (seed units).
     pub target: f64,
     /// Applied deviation scale.
@@ -311,6 +315,7 @@ pub fn analyse(
                 maneuver: c.maneuver.map(|m| m.name().to_string()),
                 axis: c.maneuver.map(|m| axis_index(m.axis())),
                 fraction: c.fraction,
+                variant: c.variant.clone(),
                 target: c.target,
                 applied_scale: c.applied_scale,
                 robot_mean: robot.to_array(),
@@ -352,9 +357,9 @@ pub fn render_markdown(results: &[ConditionResult], header: &[String]) -> String
         let _ = writeln!(s, "## {name}\n");
         let _ = writeln!(
             s,
-            "| × max | scale | target | axis meas | axis QS | meas/target | QS/target | off-axis meas (Fx Fy Fz Mx My Mz) |"
+            "| × max | variant | scale | target | axis meas | axis QS | meas/target | QS/target | off-axis meas (Fx Fy Fz Mx My Mz) |"
         );
-        let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---|");
+        let _ = writeln!(s, "|---:|---|---:|---:|---:|---:|---:|---:|---|");
         for r in rows {
             let Some(ax) = r.axis else { continue };
             let off: Vec<String> = (0..6)
@@ -369,25 +374,27 @@ pub fn render_markdown(results: &[ConditionResult], header: &[String]) -> String
             if let Some(why) = &r.excluded {
                 let _ = writeln!(
                     s,
-                    "| {:.2} | {:.3} | {:.3e} | excluded | {:.3e} | – | {:.2} | excluded: {why} |",
+                    "| {:.2} | {} | {:.3} | {:.3e} | excluded | {:.3e} | – | {} | excluded: {why} |",
                     r.fraction,
+                    r.variant,
                     r.applied_scale,
                     r.target,
                     r.predicted_star[ax],
-                    r.predicted_star[ax] / r.target,
+                    ratio(r.predicted_star[ax], r.target),
                 );
                 continue;
             }
             let _ = writeln!(
                 s,
-                "| {:.2} | {:.3} | {:.3e} | {:.3e} | {:.3e} | {:.2} | {:.2} | {} |",
+                "| {:.2} | {} | {:.3} | {:.3e} | {:.3e} | {:.3e} | {} | {} | {} |",
                 r.fraction,
+                r.variant,
                 r.applied_scale,
                 r.target,
                 r.measured_star[ax],
                 r.predicted_star[ax],
-                r.measured_star[ax] / r.target,
-                r.predicted_star[ax] / r.target,
+                ratio(r.measured_star[ax], r.target),
+                ratio(r.predicted_star[ax], r.target),
                 off.join(" ")
             );
         }
@@ -396,9 +403,19 @@ pub fn render_markdown(results: &[ConditionResult], header: &[String]) -> String
     s
 }
 
+/// `a / b` to two decimals, or `–` at a zero target (the 0 × max step), where the ratio has
+/// no meaning.
+fn ratio(a: f64, b: f64) -> String {
+    if b == 0.0 || !(a / b).is_finite() {
+        "–".into()
+    } else {
+        format!("{:.2}", a / b)
+    }
+}
+
 /// The results as CSV, one row per condition.
 pub fn render_csv(results: &[ConditionResult]) -> String {
-    let mut s = String::from("condition,maneuver,fraction,applied_scale,target");
+    let mut s = String::from("condition,maneuver,fraction,variant,applied_scale,target");
     for p in ["robot", "meas", "qs"] {
         for a in AXES {
             let _ = write!(s, ",{p}_{a}");
@@ -408,10 +425,11 @@ pub fn render_csv(results: &[ConditionResult]) -> String {
     for r in results {
         let _ = write!(
             s,
-            "{},{},{},{},{:e}",
+            "{},{},{},{},{},{:e}",
             r.name,
             r.maneuver.as_deref().unwrap_or(""),
             r.fraction,
+            r.variant,
             r.applied_scale,
             r.target
         );
@@ -606,6 +624,7 @@ mod tests {
             name: name.into(),
             maneuver: m,
             fraction: 0.5,
+            variant: "full".into(),
             target: -1e-4,
             applied_scale: 1.0,
             window: Window {

@@ -14,6 +14,24 @@ use serde::{Deserialize, Serialize};
 
 use crate::transport::TransportKind;
 
+/// Strengths of a sweep that gives neither `fractions` nor `steps`.
+pub const DEFAULT_FRACTIONS: [f64; 2] = [0.5, 1.0];
+
+/// A variant by its name.
+fn parse_variant(v: &str) -> Result<Variant, String> {
+    Ok(match v {
+        "full" => Variant::Full,
+        "stroke_only" => Variant::Only(Angle::Stroke),
+        "deviation_only" => Variant::Only(Angle::Deviation),
+        "rotation_only" => Variant::Only(Angle::Rotation),
+        v => {
+            return Err(format!(
+                "{v:?}: expected full, stroke_only, deviation_only or rotation_only"
+            ));
+        }
+    })
+}
+
 /// Margin kept inside the rig's stroke and deviation limits when maneuvers are scaled down
 /// to fit (degrees).
 pub const LIMIT_MARGIN_DEG: f64 = 0.25;
@@ -89,11 +107,18 @@ pub struct SweepConfig {
     pub model: String,
     /// `"full"`, `"stroke_only"`, `"deviation_only"` or `"rotation_only"`.
     pub variant: String,
+    /// Several variants, each maneuver and strength run with every one (seed §10.1: full,
+    /// θ-only, η-only, φ-only); empty: `variant` alone. Give `variant` or `variants`.
+    pub variants: Vec<String>,
     /// Maneuver names (`fx_forward`, …); empty: all eight.
     pub maneuvers: Vec<String>,
-    /// Strengths as fractions of each maneuver's maximum F*/M* (the seed's 20 steps run from
-    /// 0 to the factor 1.2).
+    /// Strengths as fractions of each maneuver's maximum F*/M*; empty (and no `steps`):
+    /// `[0.5, 1.0]`. Give `fractions` or `steps`.
     pub fractions: Vec<f64>,
+    /// The seed's protocol of strengths (§9.3, §10.2): `steps` strengths per maneuver,
+    /// uniformly from 0 to the maneuver's rig-limited factor × F*max (1.2, or 0.93/1.07
+    /// where the RoboFly's limits cut it).
+    pub steps: Option<usize>,
     /// Wingbeats per condition (seed §10.1: 7).
     pub wingbeats: usize,
     /// Leading wingbeats left out of the averages (seed: 3).
@@ -129,8 +154,10 @@ impl Default for SweepConfig {
             name: "sweep".into(),
             model: "e".into(),
             variant: "full".into(),
+            variants: Vec::new(),
             maneuvers: Vec::new(),
-            fractions: vec![0.5, 1.0],
+            fractions: Vec::new(),
+            steps: None,
             wingbeats: 7,
             discard: 3,
             robot_frequency_hz: None,
@@ -155,6 +182,8 @@ pub struct Condition {
     pub maneuver: Option<Maneuver>,
     /// Fraction of the maximum requested.
     pub fraction: f64,
+    /// The variant (`full`, `stroke_only`, …; `full` for the baseline).
+    pub variant: String,
     /// Target on the maneuver's axis after rig-limit reduction (seed units).
     pub target: f64,
     /// Applied scale of the deviation.
@@ -187,6 +216,28 @@ impl SweepConfig {
             return Err(format!("model = {:?}: expected \"e\" or \"d\"", self.model));
         }
         self.variant_value()?;
+        if !self.variants.is_empty() && self.variant != "full" {
+            return Err(format!(
+                "variant = {:?} and variants = {:?}: give one of them",
+                self.variant, self.variants
+            ));
+        }
+        for (i, v) in self.variants.iter().enumerate() {
+            parse_variant(v).map_err(|e| format!("variants[{i}]: {e}"))?;
+            if self.variants[..i].contains(v) {
+                return Err(format!("variants[{i}] = {v:?} is listed twice"));
+            }
+        }
+        if let Some(n) = self.steps {
+            if !self.fractions.is_empty() {
+                return Err("fractions and steps: give one of them".into());
+            }
+            if !(2..=MAX_FRACTIONS).contains(&n) {
+                return Err(format!(
+                    "steps = {n} must be in 2..={MAX_FRACTIONS} (the seed runs 20)"
+                ));
+            }
+        }
         self.transport_kind()?;
         if !matches!(self.flagged_windows.as_str(), "exclude" | "fail") {
             return Err(format!(
@@ -197,9 +248,9 @@ impl SweepConfig {
         for (i, m) in self.maneuvers.iter().enumerate() {
             Maneuver::from_name(m).map_err(|e| format!("maneuvers[{i}]: {e}"))?;
         }
-        if self.fractions.is_empty() || self.fractions.len() > MAX_FRACTIONS {
+        if self.fractions.len() > MAX_FRACTIONS {
             return Err(format!(
-                "fractions: between 1 and {MAX_FRACTIONS} strengths (got {})",
+                "fractions: at most {MAX_FRACTIONS} strengths (got {})",
                 self.fractions.len()
             ));
         }
@@ -252,19 +303,31 @@ impl SweepConfig {
         Ok(())
     }
 
-    /// The variant.
+    /// The variant (of `variant`).
     pub fn variant_value(&self) -> Result<Variant, String> {
-        Ok(match self.variant.as_str() {
-            "full" => Variant::Full,
-            "stroke_only" => Variant::Only(Angle::Stroke),
-            "deviation_only" => Variant::Only(Angle::Deviation),
-            "rotation_only" => Variant::Only(Angle::Rotation),
-            v => {
-                return Err(format!(
-                    "variant = {v:?}: expected full, stroke_only, deviation_only or rotation_only"
-                ));
-            }
-        })
+        parse_variant(&self.variant).map_err(|e| format!("variant = {e}"))
+    }
+
+    /// The variants every maneuver and strength runs with, by name.
+    pub fn variant_list(&self) -> Vec<String> {
+        if self.variants.is_empty() {
+            vec![self.variant.clone()]
+        } else {
+            self.variants.clone()
+        }
+    }
+
+    /// The strengths of maneuver `m` (fractions of its maximum), with `model`'s seed factor
+    /// when `steps` is given.
+    pub fn fraction_list(&self, model: &ManeuverModel, m: Maneuver) -> anyhow::Result<Vec<f64>> {
+        if let Some(n) = self.steps {
+            let top = model.table(m)?.range.factor;
+            return Ok((0..n).map(|k| top * k as f64 / (n - 1) as f64).collect());
+        }
+        if self.fractions.is_empty() {
+            return Ok(DEFAULT_FRACTIONS.to_vec());
+        }
+        Ok(self.fractions.clone())
     }
 
     /// The transport.
@@ -297,7 +360,6 @@ impl SweepConfig {
         } else {
             ManeuverModel::seed_default()
         };
-        let variant = self.variant_value().map_err(anyhow::Error::msg)?;
         let opts = GenerateOptions {
             limits: Some(limits),
             ..GenerateOptions::default()
@@ -306,28 +368,49 @@ impl SweepConfig {
             name: "global".into(),
             maneuver: None,
             fraction: 0.0,
+            variant: "full".into(),
             target: 0.0,
             applied_scale: 1.0,
             wingbeat: periodic_closure(&model.global)?,
             notes: vec!["global average wingbeat (Table 6.1), periodically closed".into()],
         }];
+        let variants = self.variant_list();
         for m in self.maneuver_list() {
-            for &fraction in &self.fractions {
-                let req = ManeuverRequest::single(m, Strength::FractionOfMax(fraction))
-                    .with_variant(variant);
-                let g = model
-                    .generate(&req, &opts)
-                    .with_context(|| format!("maneuver {m} at {fraction} × max"))?;
-                out.push(Condition {
-                    name: format!("{}@{fraction:.2}", m.name()),
-                    maneuver: Some(m),
-                    fraction,
-                    target: g.applied.first().map_or(0.0, |a| a.1),
-                    applied_scale: g.applied_scale,
-                    notes: describe_maneuver(&g),
-                    wingbeat: g.wingbeat,
-                });
+            for fraction in self.fraction_list(&model, m)? {
+                for v in &variants {
+                    let variant = parse_variant(v).map_err(anyhow::Error::msg)?;
+                    let req = ManeuverRequest::single(m, Strength::FractionOfMax(fraction))
+                        .with_variant(variant);
+                    let g = model
+                        .generate(&req, &opts)
+                        .with_context(|| format!("maneuver {m} at {fraction} × max ({v})"))?;
+                    let name = if variants.len() == 1 && v == "full" {
+                        format!("{}@{fraction:.2}", m.name())
+                    } else {
+                        format!("{}@{fraction:.2}:{v}", m.name())
+                    };
+                    out.push(Condition {
+                        name,
+                        maneuver: Some(m),
+                        fraction,
+                        variant: v.clone(),
+                        target: g.applied.first().map_or(0.0, |a| a.1),
+                        applied_scale: g.applied_scale,
+                        notes: describe_maneuver(&g),
+                        wingbeat: g.wingbeat,
+                    });
+                }
             }
+        }
+        if let Some((i, c)) = out
+            .iter()
+            .enumerate()
+            .find(|(i, c)| out[..*i].iter().any(|d| d.name == c.name))
+        {
+            anyhow::bail!(
+                "condition {i} `{}` appears twice: strengths closer than 0.005 × max",
+                c.name
+            );
         }
         Ok(out)
     }
@@ -387,5 +470,88 @@ mod tests {
             );
         }
         assert!(SweepConfig::from_toml_str("name = \"ok-1.2_x\"", "probe.toml").is_ok());
+    }
+
+    /// Issue 9: the seed's protocol file expands to 8 maneuvers × 20 steps × 4 variants = 640
+    /// maneuver conditions plus the baseline; each maneuver's steps run uniformly from 0 to
+    /// its rig-limited factor of §10.2.
+    #[test]
+    fn seed_protocol_expands_to_640_conditions_and_the_baseline() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/sweeps/seed.toml");
+        let c = SweepConfig::load(&path).expect("seed.toml");
+        let conds = c.conditions(RigLimits::default()).expect("conditions");
+        assert_eq!(conds.len(), 1 + 640);
+        assert!(conds[0].maneuver.is_none());
+        assert_eq!(conds.iter().filter(|c| c.maneuver.is_none()).count(), 1);
+        assert_eq!(conds.len() * c.wingbeats - c.wingbeats, 4480);
+        // The default model's factor of each maneuver (App. E, or App. D where App. E's table
+        // is damaged: docs/seed-data.md); the seed reduces 1.2 in steps of 1/15.
+        let model = ManeuverModel::seed_default();
+        let seed_factor = |m: Maneuver| model.table(m).expect("table").range.factor;
+        for m in Maneuver::ALL {
+            for v in ["full", "deviation_only", "rotation_only", "stroke_only"] {
+                let steps: Vec<f64> = conds
+                    .iter()
+                    .filter(|c| c.maneuver == Some(m) && c.variant == v)
+                    .map(|c| c.fraction)
+                    .collect();
+                assert_eq!(steps.len(), 20, "{m} {v}");
+                assert_eq!(steps[0], 0.0);
+                let top = seed_factor(m);
+                assert!(
+                    [1.2, 16.0 / 15.0, 14.0 / 15.0]
+                        .iter()
+                        .any(|f| (f - top).abs() < 1e-4),
+                    "{m}: factor {top}"
+                );
+                assert!(
+                    (steps[19] - top).abs() < 1e-12,
+                    "{m}: top {} vs {top}",
+                    steps[19]
+                );
+                for (k, f) in steps.iter().enumerate() {
+                    assert!((f - steps[19] * k as f64 / 19.0).abs() < 1e-12);
+                }
+            }
+        }
+        // A θ-only variant changes only the deviation of the full maneuver.
+        let full = conds
+            .iter()
+            .find(|c| c.name == "fy@1.20:full")
+            .expect("full");
+        let theta = conds
+            .iter()
+            .find(|c| c.name == "fy@1.20:deviation_only")
+            .expect("theta only");
+        assert_ne!(full.wingbeat, theta.wingbeat);
+    }
+
+    #[test]
+    fn variants_and_steps_are_checked_naming_the_key() {
+        let cases = [
+            ("variants = [\"full\", \"warp\"]", "variants[1]"),
+            ("variants = [\"full\", \"full\"]", "variants[1]"),
+            (
+                "variant = \"stroke_only\"\nvariants = [\"full\"]",
+                "variant",
+            ),
+            ("steps = 20\nfractions = [0.5]", "steps"),
+            ("steps = 1", "steps"),
+            ("steps = 100000", "steps"),
+        ];
+        for (text, key) in cases {
+            let e = SweepConfig::from_toml_str(text, "probe.toml").expect_err(text);
+            let msg = format!("{e:#}");
+            assert!(
+                msg.contains("probe.toml") && msg.contains(key),
+                "{text}: {msg}"
+            );
+        }
+        let c = SweepConfig::from_toml_str("", "probe.toml").expect("defaults");
+        let model = ManeuverModel::seed_default();
+        assert_eq!(
+            c.fraction_list(&model, Maneuver::FzUp).expect("fractions"),
+            DEFAULT_FRACTIONS
+        );
     }
 }

@@ -691,6 +691,7 @@ pub fn analyse(
             name: c.name.clone(),
             maneuver: c.maneuver,
             fraction: c.fraction,
+            variant: c.variant.clone(),
             target: c.target,
             applied_scale: c.applied_scale,
             window,
