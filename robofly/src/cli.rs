@@ -230,6 +230,9 @@ pub struct SweepArgs {
     /// Namespace of the external rig's topics and services.
     #[arg(long, default_value = "/robofly", requires = "external_rig")]
     pub namespace: String,
+    /// No progress display on stderr (errors are still reported).
+    #[arg(short, long)]
+    pub quiet: bool,
     /// Continue an interrupted run in DIR: rerun only the conditions that are not complete,
     /// with the run's own saved definition (`DIR/sweep.toml`, `DIR/rig.toml`).
     #[arg(long, value_name = "DIR", conflicts_with = "out")]

@@ -104,6 +104,7 @@ fn in_process_sweep(sweep: &Path, out: &Path) {
         out: Some(out.to_path_buf()),
         host_network: false,
         external_rig: false,
+        quiet: false,
         namespace: "/robofly".to_string(),
         resume: None,
     };
@@ -139,14 +140,16 @@ fn stop_rig(mut rig: Child) -> String {
     out
 }
 
-fn finish(sweep: Child, what: &str) {
+/// Wait for a sweep process; its stderr.
+fn finish(sweep: Child, what: &str) -> String {
     let o = sweep.wait_with_output().expect("wait sweep");
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert!(
         o.status.success(),
-        "{what} exited with {}:\n{}",
-        o.status,
-        String::from_utf8_lossy(&o.stderr)
+        "{what} exited with {}:\n{err}",
+        o.status
     );
+    err
 }
 
 fn results(dir: &Path) -> String {
@@ -184,11 +187,13 @@ fn external_rig_process_gives_the_in_process_results() {
             "sweep",
             &sweep.display().to_string(),
             "--external-rig",
+            "-q",
             "--out",
             &ext.display().to_string(),
         ],
     );
-    finish(s, "external sweep");
+    let err = finish(s, "external sweep");
+    assert!(!err.contains("[1/2]"), "-q prints no progress:\n{err}");
     let report = stop_rig(rig);
     assert_no_crosstalk(&report, "/robofly");
     assert_eq!(results(&ext), results(&tmp.path().join("in")));
@@ -228,7 +233,12 @@ fn two_namespaced_rigs_side_by_side() {
     let outs: Vec<PathBuf> = runs
         .into_iter()
         .map(|(child, out)| {
-            finish(child, &out.display().to_string());
+            let err = finish(child, &out.display().to_string());
+            // Not a terminal: one plain line per condition.
+            assert!(
+                err.contains("[1/2] global") && err.contains("[2/2]"),
+                "{err}"
+            );
             out
         })
         .collect();

@@ -86,14 +86,20 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
         run.use_external_rig(&args.namespace)?;
     }
     let pending = run.pending().len();
-    progress!(
-        "sweep `{}`: {} conditions, {} to run → {}",
-        run.plan().cfg.name,
-        run.plan().conditions.len(),
-        pending,
-        run.out_dir().display()
-    );
+    if !args.quiet {
+        progress!(
+            "sweep `{}`: {} conditions, {} to run → {}",
+            run.plan().cfg.name,
+            run.plan().conditions.len(),
+            pending,
+            run.out_dir().display()
+        );
+    }
+    let bar = show_progress(&mut run, pending, args.quiet);
     let ex = run.execute(net, &stop);
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
     let o = run.finish(ex)?;
     let mut stdout = std::io::stdout().lock();
     writeln!(
@@ -145,4 +151,41 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// The progress display: a bar (conditions, wingbeats, simulated time, elapsed, ETA) when
+/// stderr is a terminal, one line per condition otherwise, nothing with `-q`.
+fn show_progress(
+    run: &mut SweepRun,
+    pending: usize,
+    quiet: bool,
+) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal as _;
+    if quiet {
+        run.on_condition(|_| {});
+        return None;
+    }
+    if !std::io::stderr().is_terminal() {
+        return None; // the sweep's own plain lines
+    }
+    let bar = indicatif::ProgressBar::new(pending as u64);
+    let style = indicatif::ProgressStyle::with_template(
+        "{bar:30} {pos}/{len} conditions · {msg} · {elapsed_precise} elapsed · ETA {eta}",
+    )
+    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+    bar.set_style(style);
+    bar.set_message("0 wingbeats, 0 s simulated");
+    let b = bar.clone();
+    let (mut wingbeats, mut rig_s) = (0usize, 0.0f64);
+    run.on_condition(move |d| {
+        wingbeats += d.wingbeats;
+        rig_s += d.rig_s;
+        b.set_message(format!(
+            "{wingbeats} wingbeats, {rig_s:.0} s simulated ({:.0}× real time) · {}",
+            rig_s / b.elapsed().as_secs_f64().max(1e-3),
+            d.name
+        ));
+        b.inc(1);
+    });
+    Some(bar)
 }

@@ -262,6 +262,30 @@ pub struct SweepRun {
     topics: crate::topics::Topics,
     /// Conditions already complete in the bag (from an earlier, interrupted run).
     done_before: Vec<usize>,
+    /// Told of every completed condition (progress display); default: one line on stderr.
+    on_condition: Option<OnCondition>,
+}
+
+/// What [`SweepRun::on_condition`] installs.
+type OnCondition = Box<dyn FnMut(&ConditionDone)>;
+
+/// A condition the rig has completed (for progress displays).
+#[derive(Debug, Clone)]
+pub struct ConditionDone {
+    /// Condition index in the sweep.
+    pub index: usize,
+    /// Conditions of the sweep.
+    pub total: usize,
+    /// Condition name.
+    pub name: String,
+    /// Setpoints streamed.
+    pub setpoints: u64,
+    /// F/T samples recorded.
+    pub samples: u64,
+    /// Wingbeats of the condition.
+    pub wingbeats: usize,
+    /// Rig time of the segment (s).
+    pub rig_s: f64,
 }
 
 impl SweepRun {
@@ -294,6 +318,7 @@ impl SweepRun {
             external_rig: false,
             topics: crate::topics::Topics::default(),
             done_before: Vec::new(),
+            on_condition: None,
         })
     }
 
@@ -315,6 +340,7 @@ impl SweepRun {
             external_rig: false,
             topics: crate::topics::Topics::default(),
             done_before,
+            on_condition: None,
         })
     }
 
@@ -340,6 +366,11 @@ impl SweepRun {
         self.topics = topics;
         self.external_rig = true;
         Ok(())
+    }
+
+    /// Call `f` for every completed condition instead of printing a line on stderr.
+    pub fn on_condition(&mut self, f: impl FnMut(&ConditionDone) + 'static) {
+        self.on_condition = Some(Box::new(f));
     }
 
     /// The conditions still to run.
@@ -430,6 +461,7 @@ impl SweepRun {
             rig_ids = Some(rx);
         }
         let bag = self.bag.as_mut().expect("the bag is open until finish");
+        let on_condition = &mut self.on_condition;
         let map = RigMotorMap(rig_model::motor_map::MotorMap::new(&plan.rig));
         let pending: Vec<usize> = (0..plan.conditions.len())
             .filter(|i| !self.done_before.contains(i))
@@ -480,14 +512,26 @@ impl SweepRun {
                 checkpoint(bag)?;
                 ex.completed.push(i);
                 tracing::info!(condition = %s.name, setpoints = rep.setpoints, "condition done");
-                progress!(
-                    "[{}/{}] {} — {} setpoints, {} samples",
-                    i + 1,
-                    plan.conditions.len(),
-                    s.name,
-                    rep.setpoints,
-                    rep.batch_samples
-                );
+                let done = ConditionDone {
+                    index: i,
+                    total: plan.conditions.len(),
+                    name: s.name.clone(),
+                    setpoints: rep.setpoints,
+                    samples: rep.batch_samples,
+                    wingbeats: plan.cfg.wingbeats,
+                    rig_s: (rep.end_ns - rep.start_ns) as f64 * 1e-9,
+                };
+                match on_condition.as_mut() {
+                    Some(f) => f(&done),
+                    None => progress!(
+                        "[{}/{}] {} — {} setpoints, {} samples",
+                        i + 1,
+                        done.total,
+                        done.name,
+                        done.setpoints,
+                        done.samples
+                    ),
+                }
             }
             Ok(())
         })();
