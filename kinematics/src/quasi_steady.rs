@@ -33,6 +33,9 @@
 //!   (advanced rotation) and subtracts when it pitches down (delayed rotation).
 //!   [`RotationalRate::SpanwiseAngularVelocity`] replaces η̇ by the full spanwise component
 //!   of the wing's angular velocity relative to the fluid (η̇ plus `φ̇ sin θ` and the body rate).
+//!   [`RotationalRate::AngleOfAttackRate`] is the seed's erroneous model (the rate of the
+//!   angle of attack, α̇, §10.1), kept only to compare like with like with the seed's
+//!   chapter 7–9 figures.
 //!
 //! Element forces act on the span axis (as in the seed); moments are taken about a
 //! reference point (default: midpoint of the two joints).
@@ -64,8 +67,8 @@
 //! `Σ ½ρcΔr·r²`, `Σ ½ρcΔr·r³` (translational force and moment about the joint) and
 //! `Σ C_rot ρc²Δr·r`, `Σ C_rot ρc²Δr·r²` (rotational), so a wing costs the same whatever the
 //! number of elements. The result equals the per-element sum to rounding (tested to 1e-12
-//! relative), including a wing at rest (`U₁ = 0`: zero loads) and both [`RotationalRate`]
-//! variants (the rate is common to all elements in either).
+//! relative), including a wing at rest (`U₁ = 0`: zero loads) and every [`RotationalRate`]
+//! variant (the rate is common to all elements in each; for the α̇ model because α is).
 //!
 //! ```
 //! use kinematics::quasi_steady::{QsConfig, QsModel, BodyMotion};
@@ -256,6 +259,19 @@ pub enum RotationalRate {
     /// The spanwise component of the wing's angular velocity relative to the fluid
     /// (η̇ + φ̇ sin θ-type terms + body rate), signed like η̇.
     SpanwiseAngularVelocity,
+    /// The seed's *erroneous* model (§7.1 as implemented there, found out in §10.1): the rate
+    /// of the angle of attack instead of the wing pitch rate. Kept to reproduce the figures of
+    /// the seed's chapters 7–9 (its 80–95 % weight support), not for predictions.
+    ///
+    /// In this crate's conventions (coefficients at the acute angle α̂ between the flow and the
+    /// chord line, see "Departures from the seed") the model reads, per element,
+    /// `F_rot = C_rot ρ U (dα̂/dt) c² Δr` along the normal on the side the flow pushes the
+    /// plate (`−sign(u_z) z_w`, the side lift points to): it adds lift while the angle of
+    /// attack grows and subtracts while it falls, as the seed describes. With
+    /// `α_s = atan2(−u_z, u_x)` this is `C_rot ρ sign(u_x) (u_z u̇_x − u_x u̇_z)/U · c² Δr`
+    /// along `z_w`, finite as `U → 0`; `u̇` is the rate of the element velocity seen from the
+    /// stroke-plane frame with the body motion held constant.
+    AngleOfAttackRate,
 }
 
 /// Configuration of a [`QsModel`]. SI units.
@@ -463,7 +479,8 @@ pub struct ElementSample {
     pub cl: f64,
     /// Drag coefficient (–).
     pub cd: f64,
-    /// Rate used by the rotational force (rad/s).
+    /// Rate used by the rotational force (rad/s): η̇ or the spanwise rate (common to the
+    /// wing), or this element's dα̂/dt ([`RotationalRate::AngleOfAttackRate`]).
     pub rotation_rate_rad_s: f64,
     /// Translational force on the element (N).
     pub force_translational_n: Vector3<f64>,
@@ -672,6 +689,8 @@ impl QsModel {
     ) -> f64 {
         match self.config.rotational_rate {
             RotationalRate::EtaDot => state.rotation[1],
+            // Per element; see `QsModel::element_rates`.
+            RotationalRate::AngleOfAttackRate => 0.0,
             RotationalRate::SpanwiseAngularVelocity => {
                 let w =
                     (pose.angular_velocity + body.angular_velocity_rad_s).dot(&pose.span_axis());
@@ -681,6 +700,33 @@ impl QsModel {
                 }
             }
         }
+    }
+
+    /// Rates of the chordwise and normal element velocity components for
+    /// [`RotationalRate::AngleOfAttackRate`]: with `u(r) = a + r b` (stroke-plane coordinates,
+    /// `a = v_b + ω_b × J`, `b = (ω_b + ω) × y_w`) and the body motion held constant, `u̇_x(r)
+    /// = ȧ_x + r ḃ_x`, `u̇_z(r) = ȧ_z + r ḃ_z`; returns `[ȧ_x, ȧ_z, ḃ_x, ḃ_z]`, where
+    /// `ȧ_x = a·(ω × x_w)`, `ḃ_x = ḃ·x_w + b·(ω × x_w)`, `ḃ = (ω_b + ω) × (ω × y_w) + ω̇ × y_w`
+    /// (likewise for `z_w`).
+    fn element_rates(&self, wing: Wing, pose: &WingPose, body: &BodyMotion) -> [f64; 4] {
+        let xw = pose.chord_axis();
+        let yw = pose.span_axis();
+        let zw = pose.normal_axis();
+        let w = pose.angular_velocity;
+        let wt = body.angular_velocity_rad_s + w;
+        let a = body.velocity_m_s
+            + body
+                .angular_velocity_rad_s
+                .cross(self.joint_s.get(wing));
+        let b = wt.cross(&yw);
+        let (dx, dy, dz) = (w.cross(&xw), w.cross(&yw), w.cross(&zw));
+        let db = wt.cross(&dy) + pose.angular_acceleration.cross(&yw);
+        [
+            a.dot(&dx),
+            a.dot(&dz),
+            db.dot(&xw) + b.dot(&dx),
+            db.dot(&zw) + b.dot(&dz),
+        ]
     }
 
     /// Quasi-steady loads of `wing` with joint angles `state` (rad, rad/s, rad/s²) and body
@@ -729,13 +775,23 @@ impl QsModel {
         let (bx, bz) = (b.dot(&xw), b.dot(&zw));
         let u1 = (bx * bx + bz * bz).sqrt();
         let (cl, cd) = self.table.from_velocity(bx, bz);
-        let rot = match wing {
-            Wing::Right => self.rotation_rate(wing, state, pose, body),
-            Wing::Left => -self.rotation_rate(wing, state, pose, body),
+        let gr = if self.config.rotational_rate == RotationalRate::AngleOfAttackRate {
+            // U dα̂/dt on the lift side = r sign(b_x) (b_z ḃ_x − b_x ḃ_z) / U₁ along z_w.
+            let [_, _, dbx, dbz] = self.element_rates(wing, pose, body);
+            if u1 > 0.0 {
+                bx.signum() * (bz * dbx - bx * dbz) / u1
+            } else {
+                0.0
+            }
+        } else {
+            let rot = match wing {
+                Wing::Right => self.rotation_rate(wing, state, pose, body),
+                Wing::Left => -self.rotation_rate(wing, state, pose, body),
+            };
+            u1 * rot
         };
         let gx = u1 * (bz.abs().copysign(bx) * cl - cd * bx);
         let gz = u1 * (bx.abs().copysign(-bz) * cl - cd * bz);
-        let gr = u1 * rot;
         [
             gx * sums.trans_r2,
             gz * sums.trans_r2,
@@ -783,6 +839,12 @@ impl QsModel {
             Wing::Right => rate,
             Wing::Left => -rate,
         };
+        let alpha_rate = self.config.rotational_rate == RotationalRate::AngleOfAttackRate;
+        let [dax, daz, dbx, dbz] = if alpha_rate {
+            self.element_rates(wing, pose, body)
+        } else {
+            [0.0; 4]
+        };
         let mut s = [0.0f64; 6];
         let n = self.radius.len();
         let (rad, kt, kr) = (&self.radius[..n], &self.k_trans[..n], &self.k_rot[..n]);
@@ -795,7 +857,17 @@ impl QsModel {
             let k = kt[i] * u;
             let fx = k * (uz.abs().copysign(ux) * cl - cd * ux);
             let fz = k * (ux.abs().copysign(-uz) * cl - cd * uz);
-            let frz = kr[i] * u * rot;
+            let frz = if alpha_rate {
+                // U dα̂/dt on the lift side = sign(u_x) (u_z u̇_x − u_x u̇_z) / U along z_w.
+                let (dux, duz) = (dax + r * dbx, daz + r * dbz);
+                if u > 0.0 {
+                    kr[i] * ux.signum() * (uz * dux - ux * duz) / u
+                } else {
+                    0.0
+                }
+            } else {
+                kr[i] * u * rot
+            };
             s[0] += fx;
             s[1] += fz;
             s[2] += r * fx;
@@ -850,7 +922,14 @@ impl QsModel {
         let yw = pose.span_axis();
         let zw = pose.normal_axis();
         let joint = *self.joint_s.get(wing);
-        let rate = self.rotation_rate(wing, state, &pose, body);
+        let common_rate = self.rotation_rate(wing, state, &pose, body);
+        let alpha_rate = self.config.rotational_rate == RotationalRate::AngleOfAttackRate;
+        let [dax, daz, dbx, dbz] = if alpha_rate {
+            self.element_rates(wing, &pose, body)
+        } else {
+            [0.0; 4]
+        };
+        // Direction of a positive rotational force for the pitch rates: ∂x_w/∂η.
         let n_eta = match wing {
             Wing::Right => zw,
             Wing::Left => -zw,
@@ -872,6 +951,20 @@ impl QsModel {
             let speed = (ux * ux + uz * uz).sqrt();
             let alpha = uz.abs().atan2(ux);
             let acute = alpha.min(std::f64::consts::PI - alpha);
+            // The rate and the direction of a positive rotational force: η̇ (or the spanwise
+            // rate) along ∂x_w/∂η; dα̂/dt along the lift side −sign(u_z) z_w.
+            let (rate, n_rot) = if alpha_rate {
+                let r = e.radius_m;
+                let (dux, duz) = (dax + r * dbx, daz + r * dbz);
+                let rate = if speed > 0.0 {
+                    -ux.signum() * uz.signum() * (uz * dux - ux * duz) / (speed * speed)
+                } else {
+                    0.0
+                };
+                (rate, -zw * uz.signum())
+            } else {
+                (common_rate, n_eta)
+            };
             let (cl, cd) = (c.cl(acute), c.cd(acute));
             let q = 0.5 * rho * speed * speed * e.chord_m * e.width_m;
             let (f_t, f_r) = if speed > 0.0 {
@@ -881,7 +974,7 @@ impl QsModel {
                 let perp = (zw * ux - xw * uz) / speed;
                 let push = -zw * uz.signum();
                 let lift_dir = if perp.dot(&push) >= 0.0 { perp } else { -perp };
-                let f_r = n_eta
+                let f_r = n_rot
                     * (self.config.c_rot * rho * speed * rate * e.chord_m.powi(2) * e.width_m);
                 (drag + lift_dir * (q * cl), f_r)
             } else {
@@ -1039,7 +1132,20 @@ mod tests {
 
     #[test]
     fn fast_path_matches_element_path() {
-        let model = QsModel::new(QsConfig::fly()).unwrap();
+        for rate in [
+            RotationalRate::EtaDot,
+            RotationalRate::SpanwiseAngularVelocity,
+            RotationalRate::AngleOfAttackRate,
+        ] {
+            fast_path_matches_element_path_with(QsConfig {
+                rotational_rate: rate,
+                ..QsConfig::fly()
+            });
+        }
+    }
+
+    fn fast_path_matches_element_path_with(config: QsConfig) {
+        let model = QsModel::new(config).unwrap();
         let wb = test_wingbeat(189.0);
         let body = BodyMotion {
             velocity_m_s: Vector3::new(0.3, -0.1, 0.2),
@@ -1313,6 +1419,65 @@ mod tests {
         Ok(())
     }
 
+    /// The α̇ model's rate is the time derivative of every element's acute angle of attack α̂,
+    /// with and without body motion (central differences), and its force is
+    /// `C_rot ρ U (dα̂/dt) c² Δr` on the lift side of the plate.
+    #[test]
+    fn angle_of_attack_rate_is_the_derivative_of_the_angle_of_attack() {
+        let model = QsModel::new(QsConfig {
+            rotational_rate: RotationalRate::AngleOfAttackRate,
+            ..QsConfig::fly()
+        })
+        .unwrap();
+        let wb = test_wingbeat(189.0);
+        let moving = BodyMotion {
+            velocity_m_s: Vector3::new(0.3, -0.1, 0.2),
+            angular_velocity_rad_s: Vector3::new(20.0, -15.0, 30.0),
+        };
+        let h = 1e-8;
+        let mut checked = 0;
+        for body in [BodyMotion::STATIONARY, moving] {
+            for i in 0..24 {
+                let t = (i as f64 + 0.37) / (24.0 * 189.0);
+                for w in Wing::BOTH {
+                    let acute = |t: f64| {
+                        let mut a = Vec::new();
+                        model.for_each_element(w, &wb.wing_state(w, t), &body, |e| {
+                            a.push(e.alpha_acute_rad);
+                        });
+                        a
+                    };
+                    let (lo, hi) = (acute(t - h), acute(t + h));
+                    let zw = wing_pose(w, &wb.wing_state(w, t)).normal_axis();
+                    model.for_each_element(w, &wb.wing_state(w, t), &body, |e| {
+                        let k = e.index;
+                        let kink = |a: f64| a < 1e-4 || a > std::f64::consts::FRAC_PI_2 - 1e-4;
+                        if kink(lo[k]) || kink(hi[k]) || e.speed_m_s < 1e-3 {
+                            return; // α̂ folds at 0 and 90°; nearly at rest
+                        }
+                        let fd = (hi[k] - lo[k]) / (2.0 * h);
+                        assert!(
+                            (e.rotation_rate_rad_s - fd).abs() < 1e-5 * fd.abs().max(100.0),
+                            "{w:?} t={t:e} element {k}: dα̂/dt {} vs difference {fd}",
+                            e.rotation_rate_rad_s
+                        );
+                        let lift_side = -zw * e.u_normal_m_s.signum();
+                        let f = lift_side
+                            * (SEED_C_ROT
+                                * AIR_DENSITY_KG_M3
+                                * e.speed_m_s
+                                * e.rotation_rate_rad_s
+                                * e.element.chord_m.powi(2)
+                                * e.element.width_m);
+                        assert!((e.force_rotational_n - f).norm() <= 1e-12 * f.norm());
+                        checked += 1;
+                    });
+                }
+            }
+        }
+        assert!(checked > 2000, "{checked}");
+    }
+
     #[test]
     fn stationary_path_is_taken_and_handles_a_wing_at_rest() {
         let model = QsModel::new(QsConfig::fly()).unwrap();
@@ -1361,14 +1526,16 @@ mod tests {
     proptest! {
         #[test]
         fn stationary_path_equals_element_path(s in state_strategy(), robot in any::<bool>(),
-                                               spanwise in any::<bool>(),
+                                               rate in 0usize..3,
                                                root in 0.0f64..0.2) {
             let mut config = if robot { QsConfig::robot() } else { QsConfig::fly() };
             let len = config.planform.length_m;
             config.planform = config.planform.clone().with_root_offset(root * len);
-            if spanwise {
-                config.rotational_rate = RotationalRate::SpanwiseAngularVelocity;
-            }
+            config.rotational_rate = [
+                RotationalRate::EtaDot,
+                RotationalRate::SpanwiseAngularVelocity,
+                RotationalRate::AngleOfAttackRate,
+            ][rate];
             let model = QsModel::new(config).unwrap();
             prop_assert!(model.stationary.is_some());
             // Robot rates are ~700× slower than the fly's; scale so both see realistic states.
@@ -1387,9 +1554,13 @@ mod tests {
 
         #[test]
         fn mirror_symmetry_of_loads(s in state_strategy(), vx in -1.0f64..1.0, vz in -1.0f64..1.0,
-                                    wy in -50.0f64..50.0) {
+                                    wy in -50.0f64..50.0, alpha_rate in any::<bool>()) {
             // A body motion that is itself mirror-symmetric: v in the x–z plane, ω along y.
-            let model = QsModel::new(QsConfig::fly()).unwrap();
+            let mut config = QsConfig::fly();
+            if alpha_rate {
+                config.rotational_rate = RotationalRate::AngleOfAttackRate;
+            }
+            let model = QsModel::new(config).unwrap();
             let body = BodyMotion {
                 velocity_m_s: Vector3::new(vx, 0.0, vz),
                 angular_velocity_rad_s: Vector3::new(0.0, wy, 0.0),

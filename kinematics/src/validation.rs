@@ -180,13 +180,17 @@ mod tests {
         let mut c = QsConfig::fly_horizontal_stroke_plane();
         c.rotational_rate = RotationalRate::SpanwiseAngularVelocity;
         let rep2 = wingbeat_report(&QsModel::new(c).unwrap(), &wb, 1000, FLY_MASS_KG);
+        let mut c = QsConfig::fly_horizontal_stroke_plane();
+        c.rotational_rate = RotationalRate::AngleOfAttackRate;
+        let rep3 = wingbeat_report(&QsModel::new(c).unwrap(), &wb, 1000, FLY_MASS_KG);
         let a = rep.aoa.right;
         println!(
-            "global wingbeat: vertical/weight total {:.3} (spanwise-rate variant {:.3}), translational {:.3}; \
+            "global wingbeat: vertical/weight total {:.3} (spanwise-rate variant {:.3}, α̇ model {:.3}), translational {:.3}; \
              mean force {:?} N; AoA at r2 = {:.3} mm: down mean {:.1}° U²-weighted {:.1}° mid {:.1}° eta-based {:.1}°, \
              up mean {:.1}° U²-weighted {:.1}° mid {:.1}° eta-based {:.1}°",
             rep.vertical_fraction_of_weight,
             rep2.vertical_fraction_of_weight,
+            rep3.vertical_fraction_of_weight,
             rep.vertical_fraction_translational,
             rep.average.total().force_n.as_slice(),
             a.radius_m * 1e3,
@@ -200,8 +204,15 @@ mod tests {
             a.up.eta_based_mean_rad.to_degrees(),
         );
         // Measured 1.10 (η̇ rate), 0.97 (spanwise rate), 1.01 (translational only); the seed
-        // reports 80–95 % for per-fly average wingbeats with its erroneous α̇ model (§7.4).
+        // reports 80–95 % for per-fly average wingbeats with its erroneous α̇ model (§7.4),
+        // which gives 0.86 here: inside the seed's range, like with like.
         assert!(rep.vertical_fraction_of_weight > 0.9 && rep.vertical_fraction_of_weight < 1.25);
+        let alpha_dot = rep3.vertical_fraction_of_weight;
+        assert!((alpha_dot - 0.86).abs() < 0.01, "α̇ model {alpha_dot}");
+        assert_eq!(
+            rep3.vertical_fraction_translational,
+            rep.vertical_fraction_translational
+        );
         assert!(
             rep.vertical_fraction_translational > 0.85
                 && rep.vertical_fraction_translational < 1.15
