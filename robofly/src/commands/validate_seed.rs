@@ -1,6 +1,10 @@
 //! `robofly validate-seed`: the seed's published figures against this implementation —
 //! weight support and angles of attack of the global wingbeat, and for every maneuver the
 //! target F*/M* against the quasi-steady ΔF*/ΔM* on all six axes at 0.5 and 1.0 × the maximum.
+//!
+//! The seed's weight support (80–95 %, §7) was computed with its erroneous α̇ rotational model
+//! (§10.1); the report sets that model's figure ([`RotationalRate::AngleOfAttackRate`]) beside
+//! the corrected η̇ model's, so that like is compared with like.
 
 use std::fmt::Write as _;
 
@@ -9,7 +13,7 @@ use kinematics::fit::periodic_closure;
 use kinematics::maneuver::{GenerateOptions, Maneuver, ManeuverModel, ManeuverRequest, Strength};
 use kinematics::nondim::NondimScales;
 use kinematics::planform::FLY_MASS_KG;
-use kinematics::quasi_steady::{QsConfig, QsModel};
+use kinematics::quasi_steady::{QsConfig, QsModel, RotationalRate};
 use kinematics::validation::{delta_star, wingbeat_report};
 use kinematics::wingbeat::Wing;
 
@@ -41,8 +45,11 @@ impl ManeuverCheck {
 /// The whole report.
 #[derive(Debug, Clone)]
 pub struct SeedValidation {
-    /// Mean vertical force / weight, translational + rotational.
+    /// Mean vertical force / weight, translational + corrected (η̇) rotational force.
     pub vertical_fraction: f64,
+    /// The same with the seed's erroneous α̇ rotational model (the model its 80–95 % came
+    /// from).
+    pub vertical_fraction_alpha_dot: f64,
     /// The same, translational only.
     pub vertical_fraction_translational: f64,
     /// Mean angle of attack, downstroke (rad), right wing at r̂₂.
@@ -63,11 +70,16 @@ pub fn validate(samples: usize, elements: usize) -> anyhow::Result<SeedValidatio
     crate::commands::predict::check_work(samples, 10, elements)?;
     let mut config = QsConfig::fly_horizontal_stroke_plane();
     config.n_elements = elements;
+    let qs_alpha_dot = QsModel::new(QsConfig {
+        rotational_rate: RotationalRate::AngleOfAttackRate,
+        ..config.clone()
+    })?;
     let qs = QsModel::new(config)?;
     let model = ManeuverModel::seed_default();
     let global =
         periodic_closure(&model.global).context("periodic closure of the global wingbeat")?;
     let rep = wingbeat_report(&qs, &global, samples, FLY_MASS_KG);
+    let rep_alpha_dot = wingbeat_report(&qs_alpha_dot, &global, samples, FLY_MASS_KG);
     let scales = NondimScales::fly(global.frequency_hz);
     let opts = GenerateOptions {
         limits: None,
@@ -100,6 +112,7 @@ pub fn validate(samples: usize, elements: usize) -> anyhow::Result<SeedValidatio
     let jumps = |wb: &kinematics::wingbeat::Wingbeat| std::array::from_fn(|k| wb.max_jump(k));
     Ok(SeedValidation {
         vertical_fraction: rep.vertical_fraction_of_weight,
+        vertical_fraction_alpha_dot: rep_alpha_dot.vertical_fraction_of_weight,
         vertical_fraction_translational: rep.vertical_fraction_translational,
         aoa_down_rad: rep.aoa.get(Wing::Right).down.mean_rad,
         aoa_up_rad: rep.aoa.get(Wing::Right).up.mean_rad,
@@ -121,26 +134,41 @@ pub fn render_markdown(v: &SeedValidation, samples: usize, elements: usize) -> S
          tables (with the substitutions listed in `docs/seed-data.md`), every wingbeat periodically closed.\n"
     );
     let _ = writeln!(s, "## Global wingbeat\n");
-    let _ = writeln!(s, "| quantity | this implementation | seed |");
-    let _ = writeln!(s, "|---|---:|---:|");
     let _ = writeln!(
         s,
-        "| mean vertical force / weight | {:.1} % | 80–95 % |",
-        100.0 * v.vertical_fraction
+        "Like with like: the seed's 80–95 % weight support (§7) came from its erroneous rotational \
+         model, which used the rate of the angle of attack α̇ instead of the wing pitch rate η̇ \
+         (found out in §10.1). The column `α̇ model` evaluates that model in this implementation \
+         (rate of the acute angle of attack, force on the lift side of the wing); the corrected \
+         η̇ model has no published weight-support figure to compare with.\n"
     );
     let _ = writeln!(
         s,
-        "| … translational force only | {:.1} % | |",
+        "| quantity | corrected (η̇) model | α̇ model (the seed's) | seed (α̇ model) |"
+    );
+    let _ = writeln!(s, "|---|---:|---:|---:|");
+    let _ = writeln!(
+        s,
+        "| mean vertical force / weight | {:.1} % | {:.1} % | 80–95 % |",
+        100.0 * v.vertical_fraction,
+        100.0 * v.vertical_fraction_alpha_dot
+    );
+    let _ = writeln!(
+        s,
+        "| … translational force only | {:.1} % | {:.1} % | |",
+        100.0 * v.vertical_fraction_translational,
         100.0 * v.vertical_fraction_translational
     );
     let _ = writeln!(
         s,
-        "| mean angle of attack, downstroke (at r̂₂) | {:.1}° | ≈ 50° |",
+        "| mean angle of attack, downstroke (at r̂₂) | {:.1}° | {:.1}° | ≈ 50° |",
+        v.aoa_down_rad.to_degrees(),
         v.aoa_down_rad.to_degrees()
     );
     let _ = writeln!(
         s,
-        "| mean angle of attack, upstroke (at r̂₂) | {:.1}° | ≈ 40° |",
+        "| mean angle of attack, upstroke (at r̂₂) | {:.1}° | {:.1}° | ≈ 40° |",
+        v.aoa_up_rad.to_degrees(),
         v.aoa_up_rad.to_degrees()
     );
     let _ = writeln!(
@@ -216,4 +244,41 @@ pub fn run(args: &ValidateSeedArgs) -> anyhow::Result<()> {
         std::fs::write(p, &md).with_context(|| format!("writing {}", p.display()))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The report sets the α̇ model's weight support (≈ 86 %, inside the seed's 80–95 %)
+    /// beside the corrected η̇ model's (110 %), both next to the seed's printed range.
+    #[test]
+    fn weight_support_of_both_rotational_models_side_by_side() {
+        let v = validate(1000, 50).expect("validation");
+        assert!(
+            (v.vertical_fraction_alpha_dot - 0.861).abs() < 0.002,
+            "α̇ model {}",
+            v.vertical_fraction_alpha_dot
+        );
+        assert!(
+            (v.vertical_fraction - 1.102).abs() < 0.002,
+            "η̇ model {}",
+            v.vertical_fraction
+        );
+        let md = render_markdown(&v, 1000, 50);
+        let row = md
+            .lines()
+            .find(|l| l.starts_with("| mean vertical force / weight"))
+            .expect("weight-support row");
+        assert_eq!(
+            row,
+            format!(
+                "| mean vertical force / weight | {:.1} % | {:.1} % | 80–95 % |",
+                100.0 * v.vertical_fraction,
+                100.0 * v.vertical_fraction_alpha_dot
+            )
+        );
+        assert!(row.contains("110.2 %") && row.contains("86.1 %"), "{row}");
+        assert!(md.contains("| corrected (η̇) model | α̇ model (the seed's) | seed (α̇ model) |"));
+    }
 }
