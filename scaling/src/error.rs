@@ -38,7 +38,7 @@ pub enum ScalingError {
 
 impl ScalingError {
     /// The same error with its parameter name prefixed by `prefix.` (e.g. `fly`).
-    pub(crate) fn prefixed(self, prefix: &str) -> Self {
+    pub fn prefixed(self, prefix: &str) -> Self {
         match self {
             ScalingError::NonFinite { parameter, value } => ScalingError::NonFinite {
                 parameter: format!("{prefix}.{parameter}"),

@@ -3,6 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use kinematics::planform::Planform;
+
 use crate::error::{ScalingError, positive};
 use crate::fluid::Fluid;
 
@@ -95,6 +97,30 @@ impl Scale {
         aspect_ratio: Self::DEFAULT_ASPECT_RATIO,
         fluid: Fluid::MINERAL_OIL_25C,
     };
+
+    /// The scale of a wing with planform `planform` flapping at `frequency_hz` in `fluid`
+    /// (validated like [`Scale::new`]).
+    ///
+    /// The wing length is measured from the joint (the rotation axis) to the tip,
+    /// `R = r₀ + L`, and `r̂₂²` and the aspect ratio are taken about the joint:
+    /// `r̂₂² = ∫ c r² dr / (S R²) = (r₀² + 2 r₀ L r̂₁ + L² r̂₂²(root)) / R²`, `AR = R² / S`, so that
+    /// `S r̂₂² R²` is exactly the planform factor of the quasi-steady translational force. With
+    /// no root offset these are the planform's own `L`, `r̂₂²` and `L² / S`.
+    pub fn from_planform(
+        planform: &Planform,
+        frequency_hz: f64,
+        fluid: Fluid,
+    ) -> Result<Self, ScalingError> {
+        let (r0, l, area) = (
+            planform.root_offset_m,
+            planform.length_m,
+            planform.area_m2,
+        );
+        positive("planform.area_m2", area)?;
+        let r = r0 + l;
+        let second_moment = r0 * r0 + 2.0 * r0 * l * planform.r_hat(1) + l * l * planform.r2_sq();
+        Scale::new(r, second_moment / (r * r), frequency_hz, fluid)?.with_aspect_ratio(r * r / area)
+    }
 
     /// A validated scale with [`Scale::DEFAULT_ASPECT_RATIO`].
     ///
@@ -212,6 +238,31 @@ mod tests {
         assert!(Scale::SEED_FLY.validate().is_ok());
         assert!(Scale::SEED_ROBOFLY.validate().is_ok());
         assert!((Scale::SEED_FLY.wing_area_m2() - 2.66e-6).abs() < 1e-12);
+    }
+
+    /// The seed's planforms give the seed's scales; a root offset moves R and r̂₂² to the joint.
+    #[test]
+    fn scale_from_planform() {
+        let robot =
+            Scale::from_planform(&Planform::robot(), 0.26, Fluid::MINERAL_OIL_25C).unwrap();
+        assert_eq!(robot.wing_length_m, Scale::SEED_ROBOFLY.wing_length_m);
+        assert!((robot.r2_sq - Scale::SEED_ROBOFLY.r2_sq).abs() < 1e-9);
+        assert_eq!(robot.fluid, Scale::SEED_ROBOFLY.fluid);
+        let fly = Scale::from_planform(&Planform::fly(), 189.0, Fluid::AIR_25C).unwrap();
+        assert!((fly.r2_sq - 0.40).abs() < 1e-9);
+        // The default robot wing keeps the fly's aspect ratio.
+        assert!((robot.aspect_ratio / fly.aspect_ratio - 1.0).abs() < 1e-12);
+        assert!((fly.wing_area_m2() - Planform::fly().area_m2).abs() < 1e-18);
+        // Root offset: S r̂₂² R² is the second moment of area about the joint (quadrature).
+        let pf = Planform::robot().with_root_offset(0.02);
+        let s = Scale::from_planform(&pf, 0.26, Fluid::MINERAL_OIL_25C).unwrap();
+        assert!((s.wing_length_m - 0.25).abs() < 1e-15);
+        let el = pf.blade_elements(4000).unwrap();
+        let i2: f64 = el.iter().map(|e| e.chord_m * e.width_m * e.radius_m.powi(2)).sum();
+        let ours = s.r2_sq * s.wing_area_m2() * s.wing_length_m.powi(2);
+        assert!((ours / i2 - 1.0).abs() < 1e-5, "{ours} vs {i2}");
+        let e = Scale::from_planform(&Planform::robot(), 0.0, Fluid::AIR_25C).unwrap_err();
+        assert_eq!(e.parameter(), "frequency_hz");
     }
 
     #[test]

@@ -8,8 +8,11 @@
 //! periodic wingbeats; gravity and buoyancy of the wings largely cancel in the difference
 //! (what is left of them is part of the measurement, as on the real rig). The difference is
 //! converted to the fly with the quasi-steady force and moment ratios at the run's *actual*
-//! robot frequency ([`scaling::ScalingPair::force_ratio_at`]) and made non-dimensional as the
-//! seed's §9.1 does ([`kinematics::nondim`]).
+//! robot frequency ([`scaling::ScalingPair::force_ratio_at`]; the pair from the rig's own wing
+//! and fluid, [`time_base`]) and made non-dimensional as the seed's §9.1 does
+//! ([`kinematics::nondim`]).
+
+pub mod time_base;
 
 use std::fmt::Write as _;
 
@@ -255,6 +258,9 @@ pub struct ConditionResult {
     /// Why the measurement is excluded (its window, or the baseline's, has defective samples);
     /// `measured_star` is then NaN.
     pub excluded: Option<String>,
+    /// The run's time base (robot frequency, Reynolds mismatch, ratios used), the same for
+    /// every condition of a sweep.
+    pub time_base: Option<time_base::TimeBase>,
 }
 
 /// Per-condition inputs to [`analyse`].
@@ -322,6 +328,7 @@ pub fn analyse(
                 predicted_star: scales.star6(&(c.predicted_fly - base_pred)),
                 window: c.window,
                 excluded,
+                time_base: None,
             }
         })
         .collect())
@@ -404,7 +411,9 @@ pub fn render_csv(results: &[ConditionResult]) -> String {
             let _ = write!(s, ",{p}_{a}");
         }
     }
-    s.push_str(",samples,sensor_saturated,actuator_limited,held,excluded\n");
+    s.push_str(",samples,sensor_saturated,actuator_limited,held,excluded,");
+    s.push_str(time_base::TimeBase::CSV_HEADER);
+    s.push('\n');
     for r in results {
         let _ = write!(
             s,
@@ -424,15 +433,17 @@ pub fn render_csv(results: &[ConditionResult]) -> String {
             let _ = write!(s, ",{v:e}");
         }
         let w = &r.window;
-        let _ = writeln!(
+        let _ = write!(
             s,
-            ",{},{},{},{},{}",
+            ",{},{},{},{},{},",
             w.samples,
             w.sensor_saturated,
             w.actuator_limited,
             w.held,
             r.excluded.as_deref().unwrap_or("").replace(',', ";")
         );
+        let tb = r.time_base.as_ref().map(time_base::TimeBase::csv_fields);
+        let _ = writeln!(s, "{}", tb.unwrap_or_else(|| ",".repeat(7)));
     }
     s
 }

@@ -103,11 +103,15 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
     )?;
     writeln!(
         stdout,
-        "sweep {}: {} of {} conditions, robot {:.4} Hz, {} wrench samples, {} rig faults → {}",
+        "sweep {}: {} of {} conditions, robot {:.4} Hz (Reynolds number {:.3} × the fly's, \
+         {:+.1} %; matched {:.4} Hz), {} wrench samples, {} rig faults → {}",
         if o.is_clean() { "done" } else { "ended" },
         o.results.len(),
         o.total,
         o.robot_frequency_hz,
+        o.time_base.reynolds_ratio,
+        100.0 * o.time_base.reynolds_mismatch(),
+        o.time_base.matched_frequency_hz,
         o.samples,
         o.underruns,
         o.out_dir.display()

@@ -12,7 +12,11 @@ use kinematics::maneuver::{
 use kinematics::wingbeat::{Angle, Wingbeat};
 use serde::{Deserialize, Serialize};
 
+pub use crate::analysis::time_base::{DEFAULT_ROBOT_FREQUENCY_HZ, FrequencySource};
 use crate::transport::TransportKind;
+
+/// The value of `robot_frequency` that selects the Reynolds-matched frequency.
+pub const MATCHED: &str = "matched";
 
 /// Margin kept inside the rig's stroke and deviation limits when maneuvers are scaled down
 /// to fit (degrees).
@@ -98,8 +102,13 @@ pub struct SweepConfig {
     pub wingbeats: usize,
     /// Leading wingbeats left out of the averages (seed: 3).
     pub discard: usize,
-    /// Robot wingbeat frequency (Hz); absent: the Reynolds-matched frequency (r̂₂-corrected).
+    /// Robot wingbeat frequency (Hz); absent (and no `robot_frequency`): the seed's published
+    /// 0.26 Hz ([`DEFAULT_ROBOT_FREQUENCY_HZ`]).
     pub robot_frequency_hz: Option<f64>,
+    /// `"matched"`: run at the r̂₂-corrected Reynolds-matched frequency of the rig's wing and
+    /// fluid and the fly (0.269 Hz for the seed's numbers) instead of 0.26 Hz. Not together
+    /// with `robot_frequency_hz`.
+    pub robot_frequency: Option<String>,
     /// Time to move from the park pose into each wingbeat's start (s of robot time).
     pub blend_s: f64,
     /// Time to bring the wings back to rest in the park pose after the last wingbeat (s of
@@ -134,6 +143,7 @@ impl Default for SweepConfig {
             wingbeats: 7,
             discard: 3,
             robot_frequency_hz: None,
+            robot_frequency: None,
             blend_s: 3.0,
             blend_out_s: 2.0,
             rig: PathBuf::from("../rig/robofly.toml"),
@@ -231,6 +241,22 @@ impl SweepConfig {
                  {MAX_ROBOT_FREQUENCY_HZ}] Hz (the RoboFly beats at about 0.26 Hz)"
             ));
         }
+        if let Some(v) = &self.robot_frequency {
+            if v != MATCHED {
+                return Err(format!(
+                    "robot_frequency = {v:?}: expected \"{MATCHED}\" (the Reynolds-matched \
+                     frequency of the rig's wing and fluid); an explicit frequency goes in \
+                     robot_frequency_hz, and without either the robot runs at \
+                     {DEFAULT_ROBOT_FREQUENCY_HZ} Hz"
+                ));
+            }
+            if let Some(f) = self.robot_frequency_hz {
+                return Err(format!(
+                    "robot_frequency = {v:?} and robot_frequency_hz = {f} conflict: give one \
+                     (without either the robot runs at {DEFAULT_ROBOT_FREQUENCY_HZ} Hz)"
+                ));
+            }
+        }
         if !(self.blend_s.is_finite() && (0.5..=MAX_BLEND_S).contains(&self.blend_s)) {
             return Err(format!(
                 "blend_s = {} must be in [0.5, {MAX_BLEND_S}] s",
@@ -250,6 +276,16 @@ impl SweepConfig {
             ));
         }
         Ok(())
+    }
+
+    /// Where the robot frequency comes from, and the frequency unless it is the Reynolds
+    /// match (which needs the rig and the fly; see `SweepPlan::from_parts`).
+    pub fn robot_frequency_source(&self) -> (FrequencySource, Option<f64>) {
+        match (&self.robot_frequency, self.robot_frequency_hz) {
+            (Some(_), _) => (FrequencySource::Matched, None),
+            (None, Some(f)) => (FrequencySource::RobotFrequencyHz, Some(f)),
+            (None, None) => (FrequencySource::Default, Some(DEFAULT_ROBOT_FREQUENCY_HZ)),
+        }
     }
 
     /// The variant.
@@ -387,5 +423,82 @@ mod tests {
             );
         }
         assert!(SweepConfig::from_toml_str("name = \"ok-1.2_x\"", "probe.toml").is_ok());
+    }
+
+    /// The plan runs at 0.26 Hz by default and reports the mismatch; "matched" takes the
+    /// Reynolds match of the rig's own wing and fluid, so a rig in a more viscous oil runs
+    /// faster.
+    #[test]
+    fn plan_time_base_from_the_rig() {
+        use crate::sweep::SweepPlan;
+        let cfg = SweepConfig {
+            maneuvers: vec!["fz_up".into()],
+            fractions: vec![1.0],
+            ..SweepConfig::default()
+        };
+        let rig = sim_rig::config::RigConfig::default();
+        let plan = SweepPlan::from_parts(cfg.clone(), rig.clone(), "t".into()).unwrap();
+        assert_eq!(plan.robot_frequency_hz, 0.26);
+        assert_eq!(plan.pair.robot.frequency_hz, 0.26);
+        let tb = plan.time_base;
+        assert_eq!(tb.frequency_source, FrequencySource::Default);
+        assert!((tb.matched_frequency_hz - 0.2692).abs() < 5e-4);
+        assert!((tb.reynolds_ratio - 0.26 / tb.matched_frequency_hz).abs() < 1e-12);
+        // Conversion uses the ratio at the frequency run, not at the match.
+        assert_eq!(tb.force_ratio, plan.pair.force_ratio_at(0.26).unwrap());
+        let matched = SweepConfig {
+            robot_frequency: Some(MATCHED.into()),
+            ..cfg.clone()
+        };
+        let plan = SweepPlan::from_parts(matched.clone(), rig.clone(), "t".into()).unwrap();
+        assert_eq!(plan.robot_frequency_hz, tb.matched_frequency_hz);
+        assert_eq!(plan.time_base.frequency_source, FrequencySource::Matched);
+        assert!((plan.time_base.reynolds_ratio - 1.0).abs() < 1e-12);
+        let mut viscous = rig.clone();
+        viscous.fluid.kinematic_viscosity_m2_s *= 2.0;
+        let plan = SweepPlan::from_parts(matched, viscous, "t".into()).unwrap();
+        assert!((plan.robot_frequency_hz / tb.matched_frequency_hz - 2.0).abs() < 1e-12);
+        // An explicit frequency is used as given.
+        let explicit = SweepConfig {
+            robot_frequency_hz: Some(0.3),
+            ..cfg
+        };
+        let plan = SweepPlan::from_parts(explicit, rig, "t".into()).unwrap();
+        assert_eq!(plan.robot_frequency_hz, 0.3);
+        assert_eq!(
+            plan.time_base.frequency_source,
+            FrequencySource::RobotFrequencyHz
+        );
+    }
+
+    /// 0.26 Hz unless the sweep says otherwise; "matched" is one key away; bad or conflicting
+    /// keys are refused naming them.
+    #[test]
+    fn robot_frequency_keys() {
+        let c = SweepConfig::from_toml_str("", "s.toml").expect("empty sweep");
+        assert_eq!(
+            c.robot_frequency_source(),
+            (FrequencySource::Default, Some(0.26))
+        );
+        let c = SweepConfig::from_toml_str("robot_frequency = \"matched\"", "s.toml").unwrap();
+        assert_eq!(c.robot_frequency_source(), (FrequencySource::Matched, None));
+        let c = SweepConfig::from_toml_str("robot_frequency_hz = 0.25", "s.toml").unwrap();
+        assert_eq!(
+            c.robot_frequency_source(),
+            (FrequencySource::RobotFrequencyHz, Some(0.25))
+        );
+        for (text, keys) in [
+            ("robot_frequency = \"match\"", &["robot_frequency = \"match\"", "matched"][..]),
+            (
+                "robot_frequency = \"matched\"\nrobot_frequency_hz = 0.26",
+                &["robot_frequency", "robot_frequency_hz = 0.26", "conflict"][..],
+            ),
+            ("robot_frequency = 0.26", &["robot_frequency"][..]),
+        ] {
+            let e = format!("{:#}", SweepConfig::from_toml_str(text, "s.toml").expect_err(text));
+            for k in keys {
+                assert!(e.contains("s.toml") && e.contains(k), "{text}: {e}");
+            }
+        }
     }
 }

@@ -23,10 +23,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::Context as _;
 use kinematics::maneuver::RigLimits;
 use kinematics::nondim::NondimScales;
-use kinematics::quasi_steady::{BodyMotion, QsConfig, QsModel};
+use kinematics::quasi_steady::{BodyMotion, QsModel};
 use kinematics::wingbeat::Wing;
-use scaling::{Reynolds, Scale, ScalingPair};
+use scaling::ScalingPair;
 
+use crate::analysis::time_base::{self, TimeBase};
 use crate::analysis::{self, ConditionInput, ConditionResult, SensorToStroke};
 use crate::controller::{
     self, Controller, RigMotorMap, SafetyLimits, Segment, SegmentTrajectory, StreamConfig,
@@ -54,8 +55,11 @@ pub struct SweepPlan {
     pub fly_frequency_hz: f64,
     /// Robot wingbeat frequency (Hz).
     pub robot_frequency_hz: f64,
-    /// Fly ↔ robot scaling at the robot frequency.
+    /// Fly ↔ robot scaling at the robot frequency: the rig's wing and fluid against the fly of
+    /// the prediction.
     pub pair: ScalingPair,
+    /// The robot frequency's source, the Reynolds mismatch and the ratios (reported).
+    pub time_base: TimeBase,
 }
 
 /// File names of a run folder.
@@ -128,15 +132,30 @@ impl SweepPlan {
         };
         let conditions = cfg.conditions(limits)?;
         let fly_f = conditions[0].wingbeat.frequency_hz;
-        let pair = ScalingPair::new(
-            Scale::SEED_FLY.with_frequency_hz(fly_f)?,
-            Scale::SEED_ROBOFLY,
-        )?;
-        let robot_f = match cfg.robot_frequency_hz {
+        // The robot side of the pair is the rig's own wing and fluid.
+        let (freq_source, given) = cfg.robot_frequency_source();
+        let pair = time_base::rig_pair(
+            &rig,
+            fly_f,
+            given.unwrap_or(config::DEFAULT_ROBOT_FREQUENCY_HZ),
+        )
+        .context("scaling the rig's [wing] and [fluid] against the fly")?;
+        let robot_f = match given {
             Some(f) => f,
-            None => pair.matched_robot_frequency_hz(Reynolds::SecondMoment)?,
+            None => {
+                let f = pair.matched_robot_frequency_hz(time_base::REYNOLDS)?;
+                anyhow::ensure!(
+                    (config::MIN_ROBOT_FREQUENCY_HZ..=config::MAX_ROBOT_FREQUENCY_HZ).contains(&f),
+                    "robot_frequency = \"matched\": the Reynolds-matched frequency of this rig's \
+                     wing and fluid is {f} Hz, outside [{}, {}] Hz",
+                    config::MIN_ROBOT_FREQUENCY_HZ,
+                    config::MAX_ROBOT_FREQUENCY_HZ
+                );
+                f
+            }
         };
         let pair = pair.with_robot_frequency(robot_f)?;
+        let time_base = TimeBase::new(&pair, freq_source)?;
         let schedule = schedule(&cfg, &conditions, robot_f);
         Ok(SweepPlan {
             cfg,
@@ -147,6 +166,7 @@ impl SweepPlan {
             fly_frequency_hz: fly_f,
             robot_frequency_hz: robot_f,
             pair,
+            time_base,
         })
     }
 
@@ -225,6 +245,8 @@ pub struct SweepOutcome {
     pub total: usize,
     /// Robot frequency used (Hz).
     pub robot_frequency_hz: f64,
+    /// The time base: frequency source, Reynolds mismatch, ratios.
+    pub time_base: TimeBase,
     /// Look-ahead underruns and other latched rig faults.
     pub underruns: u64,
     /// Wrench samples recorded.
@@ -299,7 +321,7 @@ impl SweepRun {
     pub fn resume(out_dir: &Path) -> anyhow::Result<Self> {
         let plan = SweepPlan::load_run_dir(out_dir)?;
         let bag_dir = out_dir.join(files::BAG);
-        let (mut bag, done_before) = open_for_resume(&bag_dir)?;
+        let (mut bag, done_before) = open_for_resume(&bag_dir, plan.robot_frequency_hz)?;
         controller::stream::add_recorded_topics(&mut bag, &crate::topics::Topics::default())?;
         let done_before: Vec<usize> = done_before
             .into_iter()
@@ -569,6 +591,7 @@ impl SweepRun {
                 plan.pair.force_ratio(),
                 plan.pair.moment_ratio()
             ),
+            format!("time base: {}", plan.time_base.summary()),
             format!(
                 "{} wingbeats per condition, the first {} discarded; recording: {}",
                 plan.cfg.wingbeats,
@@ -636,6 +659,7 @@ impl SweepRun {
             results,
             total: plan.conditions.len(),
             robot_frequency_hz: plan.robot_frequency_hz,
+            time_base: plan.time_base,
             underruns: ex.rig.underruns,
             samples: n_samples,
             disturbances: ex.disturbances,
@@ -659,7 +683,8 @@ pub fn analyse(
     by_file: &[Vec<analysis::Sample>],
 ) -> anyhow::Result<Vec<ConditionResult>> {
     let dt_ns = (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64;
-    let qs = QsModel::new(QsConfig::fly_horizontal_stroke_plane())?;
+    // The fly of the prediction has the rig's joint spacing relative to the wing length.
+    let qs = QsModel::new(time_base::fly_prediction_config(&plan.rig, &plan.pair))?;
     let n_qs = 1000;
     let mut inputs = Vec::with_capacity(complete.len());
     // The baseline (global wingbeat, condition 0) must be complete for increments.
@@ -692,13 +717,17 @@ pub fn analyse(
         return Ok(Vec::new());
     }
     let frame = SensorToStroke::from_geometry(&rig_model::RigGeometry::new(&plan.rig));
-    Ok(analysis::analyse(
+    let mut results = analysis::analyse(
         &inputs,
         &frame,
         plan.pair.force_ratio(),
         plan.pair.moment_ratio(),
         &NondimScales::fly(plan.fly_frequency_hz),
-    )?)
+    )?;
+    for r in &mut results {
+        r.time_base = Some(plan.time_base);
+    }
+    Ok(results)
 }
 
 /// Make everything written so far durable (the condition's record included).
@@ -745,12 +774,33 @@ pub fn complete_conditions(bag_dir: &Path) -> anyhow::Result<BTreeMap<usize, Rec
 }
 
 /// Repair a bag folder a kill left unfinished, open it for appending (a new file), and list
-/// its complete conditions.
-fn open_for_resume(bag_dir: &Path) -> anyhow::Result<(BagWriter, Vec<usize>)> {
+/// its complete conditions. Their records must name `robot_frequency_hz`, the frequency the
+/// rest will run at: a folder whose conditions ran at another one (a run from before 0.26 Hz
+/// became the default) is refused, never analysed with one ratio for two frequencies.
+fn open_for_resume(
+    bag_dir: &Path,
+    robot_frequency_hz: f64,
+) -> anyhow::Result<(BagWriter, Vec<usize>)> {
     let report = crate::record::repair_bag(bag_dir)
         .with_context(|| format!("repairing {}", bag_dir.display()))?;
     if report.changed() {
         progress!("{report}");
+    }
+    for m in crate::record::BagReader::open(bag_dir)?.metadata()? {
+        let ran = m.entries.get("robot_frequency_hz");
+        if m.name.starts_with("condition/")
+            && let Some(f) = ran.and_then(|v| v.parse::<f64>().ok())
+            && f != robot_frequency_hz
+        {
+            anyhow::bail!(
+                "{}: {} ran at {f} Hz, but the run folder's sweep.toml now gives \
+                 {robot_frequency_hz} Hz (the default is {} Hz; add robot_frequency_hz = {f} to \
+                 its sweep.toml to resume at the recorded frequency)",
+                bag_dir.display(),
+                m.name,
+                config::DEFAULT_ROBOT_FREQUENCY_HZ
+            );
+        }
     }
     let done = complete_conditions(bag_dir)?.into_keys().collect();
     Ok((BagWriter::append(bag_dir)?, done))
