@@ -6,6 +6,8 @@
 //! * [`motor_map`] — joint angle → stepper index and servo pulse through the calibration.
 //! * [`geometry`] — rig, stroke-plane and sensor frames ([`RigGeometry`]), [`Wrench`], and the
 //!   wing plate's mass properties ([`WingMass`]).
+//! * [`momentum`] — the wings' momentum from their joint states: plate and potential-flow
+//!   added mass ([`WingMomentum`], [`AddedMass`]); the inertial loads are minus its rate.
 //! * [`statics`] — weight and buoyancy of the wings as a function of the pose
 //!   ([`StaticLoad::static_load`]), for an analysis to subtract.
 //! * [`units`] — serde adapters degrees ↔ radians.
@@ -23,11 +25,13 @@
 pub mod calibration;
 pub mod config;
 pub mod geometry;
+pub mod momentum;
 pub mod motor_map;
 pub mod statics;
 pub mod units;
 
 pub use config::{ConfigError, HardwareConfig, RigHardware};
 pub use geometry::{RigGeometry, WingMass, Wrench};
+pub use momentum::{AddedMass, Momentum, WingMomentum};
 pub use motor_map::{Commands, MotorMap, MotorMapError, WingCommand};
 pub use statics::StaticLoad;

@@ -33,6 +33,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{AddedMassModel, ConfigError, RigConfig};
 pub use rig_model::geometry::{RigGeometry, WingMass, Wrench};
+use rig_model::momentum::AddedMass;
 
 /// The per-wing contributions at one instant (stroke-plane coordinates, about the rig origin),
 /// one field per truth term.
@@ -125,7 +126,10 @@ pub struct LoadModel {
     rho_fluid: f64,
     /// Centre-of-pressure sums `Σ ½ρcΔr·r²·c(f − 0.05)` and `Σ ½ρcΔr·r²·(−0.82c/π)`.
     cop: [f64; 2],
-    /// Added-mass sums in the wing frame: Σk r, Σk x, Σk r², Σk r x, Σk x², couple.
+    /// Added mass of one wing (`rig_model`: its fluid impulse).
+    added: AddedMass,
+    /// The same sums negated, as the Sane & Dickinson form uses them: Σk r, Σk x, Σk r²,
+    /// Σk r x, Σk x², couple (`k = −m_e`).
     am: [f64; 6],
     /// Wagner: r₂ (m) and mean chord c̄ (m).
     r2_m: f64,
@@ -191,18 +195,15 @@ impl LoadModel {
             cop[0] += k * e.chord_m * (f - 0.05);
             cop[1] += k * (-e.chord_m * 0.82 / std::f64::consts::PI);
         }
-        let mut am = [0.0; 6];
-        for e in &elements {
-            let k = -0.25 * std::f64::consts::PI * rho * e.chord_m * e.chord_m * e.width_m;
-            let x = (f - 0.5) * e.chord_m;
-            let r = e.radius_m;
-            am[0] += k * r;
-            am[1] += k * x;
-            am[2] += k * r * r;
-            am[3] += k * r * x;
-            am[4] += k * x * x;
-            am[5] += -std::f64::consts::PI / 128.0 * rho * e.chord_m.powi(4) * e.width_m;
-        }
+        let added = AddedMass::plate(&elements, rho, f);
+        let am = [
+            -added.m_r,
+            -added.m_x,
+            -added.m_rr,
+            -added.m_rx,
+            -added.m_xx,
+            -added.i_pitch,
+        ];
         let pf = &cfg.wing.planform;
         Ok(LoadModel {
             truth: cfg.truth.clone(),
@@ -215,6 +216,7 @@ impl LoadModel {
             mass,
             rho_fluid: rho,
             cop,
+            added,
             am,
             r2_m: pf.root_offset_m + pf.r_hat(2) * pf.length_m,
             mean_chord_m: pf.area_m2 / pf.length_m,
@@ -374,15 +376,16 @@ impl LoadModel {
     /// fluid impulse (Kirchhoff's equations for a body rotating about the fixed joint):
     /// `F = −(Ṗ + ω×P)`, `M_O = −(A ω̇ + ω×A ω)` in the wing frame, with `P = A₁₂ω` and
     /// `L_O = Aω` the linear and angular impulse of the strip-theory added-mass tensor
-    /// ([`LoadModel::added_mass_tensor`]). Over a closed periodic wingbeat both average to zero.
+    /// ([`LoadModel::added_mass_tensor`], [`AddedMass::impulse_wing`]). Over a closed periodic
+    /// wingbeat both average to zero.
     /// Sources: Newman, *Marine Hydrodynamics* (1977) §4.13; Whitney & Wood 2010, *J. Fluid
     /// Mech.* 660:197.
     fn added_mass_kirchhoff(&self, wing: Wing, pose: &WingPose) -> Wrench {
         let r = pose.rotation;
         let w = pose.angular_velocity_wing();
         let aw = pose.angular_acceleration_wing();
-        let (p, l) = self.added_impulse_wing(&w);
-        let (pd, ld) = self.added_impulse_wing(&aw);
+        let (p, l) = self.added.impulse_wing(&w);
+        let (pd, ld) = self.added.impulse_wing(&aw);
         let f = r * (-(pd + w.cross(&p)));
         let m = r * (-(ld + w.cross(&l)));
         Wrench {
@@ -407,32 +410,19 @@ impl LoadModel {
         }
     }
 
-    /// Linear impulse `P = A₁₂ω` and angular impulse about the joint `L = A ω` of the added
-    /// mass for a wing-frame angular velocity `w` (wing frame; kg·m/s, kg·m²/s).
-    fn added_impulse_wing(&self, w: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-        // Normal velocity of an element's mid-chord: u_n = ω_x r − ω_y x_mc.
-        let a = &self.am;
-        // am holds −m_e sums: Σ−m r, Σ−m x, Σ−m r², Σ−m r x, Σ−m x², −Σ I_e.
-        let pz = -(a[0] * w.x - a[1] * w.y);
-        let lx = -(a[2] * w.x - a[3] * w.y);
-        let ly = -(-a[3] * w.x + a[4] * w.y) - a[5] * w.y;
-        (Vector3::new(0.0, 0.0, pz), Vector3::new(lx, ly, 0.0))
-    }
-
     /// The strip-theory added-mass tensor of one wing about its joint, wing frame (kg·m²):
     /// `A = Σ m_e g gᵀ + Σ I_e ŷŷᵀ`, `g = (r, −x_mc, 0)`, with the flat plate's
     /// `m_e = (π/4)ρc²Δr` (normal translation) and `I_e = (π/128)ρc⁴Δr` (pitch about the
     /// mid-chord) per element; the kinetic energy of the fluid is `½ωᵀAω`.
     pub fn added_mass_tensor(&self) -> nalgebra::Matrix3<f64> {
-        let a = &self.am;
-        nalgebra::Matrix3::new(-a[2], a[3], 0.0, a[3], -a[4] - a[5], 0.0, 0.0, 0.0, 0.0)
+        self.added.tensor()
     }
 
     /// The added-mass fluid impulse of `wing` in pose `pose`: linear impulse and angular impulse
     /// about the rig origin, stroke-plane coordinates (kg·m/s, kg·m²/s). The Kirchhoff load is
     /// minus its time derivative.
     pub fn added_mass_impulse(&self, wing: Wing, pose: &WingPose) -> (Vector3<f64>, Vector3<f64>) {
-        let (p, l) = self.added_impulse_wing(&pose.angular_velocity_wing());
+        let (p, l) = self.added.impulse_wing(&pose.angular_velocity_wing());
         let ps = pose.rotation * p;
         (ps, pose.rotation * l + self.joint_stroke(wing).cross(&ps))
     }
@@ -586,6 +576,47 @@ mod tests {
             fz += am_load(&mut sd, &wb, k as f64 / (n as f64 * wb.frequency_hz))[2] / n as f64;
         }
         assert!(fz.abs() > 1e-3 * scale, "S&D mean F_z {fz}");
+    }
+
+    #[test]
+    fn inertia_and_added_mass_are_minus_the_rate_of_the_rig_models_wing_momentum() {
+        // rig_model::WingMomentum (plate + added mass, from angles and rates only) is what an
+        // analysis of recorded joint states uses; its rate must be the truth model's load.
+        let cfg = RigConfig {
+            truth: crate::config::TruthConfig {
+                quasi_steady: false,
+                added_mass: true,
+                added_mass_model: AddedMassModel::Kirchhoff,
+                wing_inertia: true,
+                ..crate::config::TruthConfig::quasi_steady_only()
+            },
+            ..RigConfig::default()
+        };
+        let mut m = LoadModel::new(&cfg).unwrap();
+        let mom = rig_model::WingMomentum::new(&cfg).unwrap();
+        let wb = closed_global(0.26);
+        let h = 1e-5;
+        let (mut peak, mut worst): (f64, f64) = (0.0, 0.0);
+        for k in 0..100 {
+            let t = 0.021 + k as f64 * 0.0377;
+            for w in Wing::BOTH {
+                let pi = |t: f64| {
+                    let pose = kinematics::frames::wing_pose(w, &wb.wing_state(w, t));
+                    mom.wing(w, &pose).to_array()
+                };
+                let (a, b) = (pi(t + h), pi(t - h));
+                let st = wb.wing_state(w, t);
+                let pose = kinematics::frames::wing_pose(w, &st);
+                let parts = m.wing_parts(w, &st, &pose, 1e-3);
+                let load = (parts.added_mass + parts.inertia).to_array();
+                for i in 0..6 {
+                    peak = peak.max(load[i].abs());
+                    worst = worst.max((load[i] + (a[i] - b[i]) / (2.0 * h)).abs());
+                }
+            }
+        }
+        assert!(peak > 0.1, "peak {peak}");
+        assert!(worst < 1e-5 * peak, "worst {worst} (peak {peak})");
     }
 
     #[test]
