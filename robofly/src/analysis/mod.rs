@@ -11,6 +11,8 @@
 //! robot frequency ([`scaling::ScalingPair::force_ratio_at`]) and made non-dimensional as the
 //! seed's §9.1 does ([`kinematics::nondim`]).
 
+pub mod tracking;
+
 use std::fmt::Write as _;
 
 use kinematics::maneuver::{Axis, Maneuver};
@@ -255,6 +257,9 @@ pub struct ConditionResult {
     /// Why the measurement is excluded (its window, or the baseline's, has defective samples);
     /// `measured_star` is then NaN.
     pub excluded: Option<String>,
+    /// Tracking error and periodicity of the executed motion over the window
+    /// ([`tracking`]); `None` without recorded joint states.
+    pub tracking: Option<tracking::Tracking>,
 }
 
 /// Per-condition inputs to [`analyse`].
@@ -322,6 +327,7 @@ pub fn analyse(
                 predicted_star: scales.star6(&(c.predicted_fly - base_pred)),
                 window: c.window,
                 excluded,
+                tracking: None,
             }
         })
         .collect())
@@ -393,6 +399,7 @@ pub fn render_markdown(results: &[ConditionResult], header: &[String]) -> String
         }
         let _ = writeln!(s);
     }
+    s.push_str(&tracking::render_markdown(results));
     s
 }
 
@@ -404,7 +411,9 @@ pub fn render_csv(results: &[ConditionResult]) -> String {
             let _ = write!(s, ",{p}_{a}");
         }
     }
-    s.push_str(",samples,sensor_saturated,actuator_limited,held,excluded\n");
+    s.push_str(",samples,sensor_saturated,actuator_limited,held,excluded");
+    s.push_str(tracking::CSV_HEADER);
+    s.push('\n');
     for r in results {
         let _ = write!(
             s,
@@ -426,12 +435,13 @@ pub fn render_csv(results: &[ConditionResult]) -> String {
         let w = &r.window;
         let _ = writeln!(
             s,
-            ",{},{},{},{},{}",
+            ",{},{},{},{},{}{}",
             w.samples,
             w.sensor_saturated,
             w.actuator_limited,
             w.held,
-            r.excluded.as_deref().unwrap_or("").replace(',', ";")
+            r.excluded.as_deref().unwrap_or("").replace(',', ";"),
+            tracking::csv_fields(r.tracking.as_ref())
         );
     }
     s

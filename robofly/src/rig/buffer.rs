@@ -1,8 +1,9 @@
 //! The rig's look-ahead buffer: setpoint chunks merged by absolute rig time, executed one
 //! step at a time with linear interpolation between buffered points.
 
-use super::{JOINTS, JointSetpoint};
-use crate::wire::{JOINT_NAMES, JointTrajectory};
+use super::JointSetpoint;
+use crate::interface::joint::{interpolate, trajectory_points};
+use crate::wire::JointTrajectory;
 use std::collections::BTreeMap;
 
 /// The setpoint buffer: absolute rig time (ns) → setpoint.
@@ -22,42 +23,7 @@ impl LookaheadBuffer {
     /// Merge a chunk. Returns the number of points, or `Err(reason)` if it is malformed (then
     /// nothing of it is merged).
     pub fn insert(&mut self, jt: &JointTrajectory) -> Result<usize, String> {
-        let names: Vec<&str> = jt.joint_names.iter().map(String::as_str).collect();
-        let mut idx = [0usize; JOINTS];
-        for (j, name) in JOINT_NAMES.iter().enumerate() {
-            idx[j] = names
-                .iter()
-                .position(|n| n == name)
-                .ok_or_else(|| format!("joint {name} missing from joint_names {names:?}"))?;
-        }
-        let base = jt.header.stamp.as_nanos();
-        let mut parsed = Vec::with_capacity(jt.points.len());
-        for (k, p) in jt.points.iter().enumerate() {
-            if p.positions.len() != names.len() {
-                return Err(format!(
-                    "point {k} has {} positions for {} joints",
-                    p.positions.len(),
-                    names.len()
-                ));
-            }
-            let get = |v: &Vec<f64>, i: usize| v.get(i).copied().unwrap_or(0.0);
-            let mut sp = JointSetpoint::default();
-            for j in 0..JOINTS {
-                sp.position[j] = p.positions[idx[j]];
-                sp.velocity[j] = get(&p.velocities, idx[j]);
-                sp.acceleration[j] = get(&p.accelerations, idx[j]);
-                if !(sp.position[j].is_finite()
-                    && sp.velocity[j].is_finite()
-                    && sp.acceleration[j].is_finite())
-                {
-                    return Err(format!("point {k} joint {} is not finite", JOINT_NAMES[j]));
-                }
-            }
-            let t = base
-                .checked_add(p.time_from_start.as_nanos())
-                .ok_or_else(|| format!("point {k}: time overflows"))?;
-            parsed.push((t, sp));
-        }
+        let parsed = trajectory_points(jt)?;
         let n = parsed.len();
         self.points.extend(parsed);
         Ok(n)
@@ -88,17 +54,7 @@ impl LookaheadBuffer {
         }
         match before {
             _ if k1 == t_ns => Some(p1),
-            Some((k0, p0)) if k1 > k0 => {
-                let w = (t_ns - k0) as f64 / (k1 - k0) as f64;
-                let mut sp = JointSetpoint::default();
-                for j in 0..JOINTS {
-                    sp.position[j] = p0.position[j] + w * (p1.position[j] - p0.position[j]);
-                    sp.velocity[j] = p0.velocity[j] + w * (p1.velocity[j] - p0.velocity[j]);
-                    sp.acceleration[j] =
-                        p0.acceleration[j] + w * (p1.acceleration[j] - p0.acceleration[j]);
-                }
-                Some(sp)
-            }
+            Some((k0, p0)) if k1 > k0 => Some(interpolate((k0, &p0), (k1, &p1), t_ns)),
             _ => Some(p1),
         }
     }
@@ -125,7 +81,7 @@ impl LookaheadBuffer {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::wire::{Duration, Header, JointTrajectoryPoint, Time};
+    use crate::wire::{Duration, Header, JOINT_NAMES, JointTrajectoryPoint, Time};
 
     #[test]
     fn buffer_interpolates_and_reports_underrun() {

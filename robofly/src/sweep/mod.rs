@@ -555,7 +555,12 @@ impl SweepRun {
             .collect();
         let n_samples: usize = by_file.iter().map(Vec::len).sum();
         let recorded: Vec<(usize, Recorded)> = complete.iter().map(|i| (*i, files[i])).collect();
-        let results = analyse(plan, &recorded, &by_file)?;
+        let joints = analysis::tracking::read_joints_by_file(
+            &bag_dir,
+            &self.topics.joint_setpoints,
+            &self.topics.joint_states,
+        )?;
+        let results = analyse(plan, &recorded, &by_file, &joints)?;
         let partial = complete.len() < plan.conditions.len();
         let mut header = vec![
             format!("sweep `{}` from {}", plan.cfg.name, plan.source),
@@ -652,11 +657,12 @@ fn unix_s() -> u64 {
 }
 
 /// Analyse the complete conditions of `plan` (index and record) from the recorded samples
-/// (per bag file, in time order), each over the window its record names.
+/// and joints (per bag file, in time order), each over the window its record names.
 pub fn analyse(
     plan: &SweepPlan,
     complete: &[(usize, Recorded)],
     by_file: &[Vec<analysis::Sample>],
+    joints: &[analysis::tracking::RecordedJoints],
 ) -> anyhow::Result<Vec<ConditionResult>> {
     let dt_ns = (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64;
     let qs = QsModel::new(QsConfig::fly_horizontal_stroke_plane())?;
@@ -692,13 +698,24 @@ pub fn analyse(
         return Ok(Vec::new());
     }
     let frame = SensorToStroke::from_geometry(&rig_model::RigGeometry::new(&plan.rig));
-    Ok(analysis::analyse(
+    let mut results = analysis::analyse(
         &inputs,
         &frame,
         plan.pair.force_ratio(),
         plan.pair.moment_ratio(),
         &NondimScales::fly(plan.fly_frequency_hz),
-    )?)
+    )?;
+    let momentum = rig_model::WingMomentum::new(&plan.rig)?;
+    let none = analysis::tracking::RecordedJoints::default();
+    for (r, &(_, rec)) in results.iter_mut().zip(complete) {
+        let (from, to) = rec.window_ns;
+        let file = joints.get(rec.file_index).unwrap_or(&none);
+        match analysis::tracking::track(&r.name, file, from, to, dt_ns, &momentum) {
+            Ok(t) => r.tracking = Some(t),
+            Err(e) => tracing::warn!("{e}"),
+        }
+    }
+    Ok(results)
 }
 
 /// Make everything written so far durable (the condition's record included).
