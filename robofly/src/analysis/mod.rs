@@ -14,6 +14,8 @@
 
 pub mod time_base;
 
+pub mod tracking;
+
 use std::fmt::Write as _;
 
 use kinematics::maneuver::{Axis, Maneuver};
@@ -263,6 +265,9 @@ pub struct ConditionResult {
     /// The run's time base (robot frequency, Reynolds mismatch, ratios used), the same for
     /// every condition of a sweep.
     pub time_base: Option<time_base::TimeBase>,
+    /// Tracking error and periodicity of the executed motion over the window
+    /// ([`tracking`]); `None` without recorded joint states.
+    pub tracking: Option<tracking::Tracking>,
 }
 
 /// Per-condition inputs to [`analyse`].
@@ -334,6 +339,7 @@ pub fn analyse(
                 window: c.window,
                 excluded,
                 time_base: None,
+                tracking: None,
             }
         })
         .collect())
@@ -407,6 +413,7 @@ pub fn render_markdown(results: &[ConditionResult], header: &[String]) -> String
         }
         let _ = writeln!(s);
     }
+    s.push_str(&tracking::render_markdown(results));
     s
 }
 
@@ -428,7 +435,9 @@ pub fn render_csv(results: &[ConditionResult]) -> String {
             let _ = write!(s, ",{p}_{a}");
         }
     }
-    s.push_str(",samples,sensor_saturated,actuator_limited,held,excluded,");
+    s.push_str(",samples,sensor_saturated,actuator_limited,held,excluded");
+    s.push_str(tracking::CSV_HEADER);
+    s.push(',');
     s.push_str(time_base::TimeBase::CSV_HEADER);
     s.push('\n');
     for r in results {
@@ -453,12 +462,13 @@ pub fn render_csv(results: &[ConditionResult]) -> String {
         let w = &r.window;
         let _ = write!(
             s,
-            ",{},{},{},{},{},",
+            ",{},{},{},{},{}{},",
             w.samples,
             w.sensor_saturated,
             w.actuator_limited,
             w.held,
-            r.excluded.as_deref().unwrap_or("").replace(',', ";")
+            r.excluded.as_deref().unwrap_or("").replace(',', ";"),
+            tracking::csv_fields(r.tracking.as_ref())
         );
         let tb = r.time_base.as_ref().map(time_base::TimeBase::csv_fields);
         let _ = writeln!(s, "{}", tb.unwrap_or_else(|| ",".repeat(7)));

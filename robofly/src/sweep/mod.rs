@@ -624,7 +624,12 @@ impl SweepRun {
             .collect();
         let n_samples: usize = by_file.iter().map(Vec::len).sum();
         let recorded: Vec<(usize, Recorded)> = complete.iter().map(|i| (*i, files[i])).collect();
-        let results = analyse(plan, &recorded, &by_file)?;
+        let joints = analysis::tracking::read_joints_by_file(
+            &bag_dir,
+            &self.topics.joint_setpoints,
+            &self.topics.joint_states,
+        )?;
+        let results = analyse(plan, &recorded, &by_file, &joints)?;
         let partial = complete.len() < plan.conditions.len();
         let mut header = vec![
             format!("sweep `{}` from {}", plan.cfg.name, plan.source),
@@ -731,11 +736,12 @@ fn unix_s() -> u64 {
 }
 
 /// Analyse the complete conditions of `plan` (index and record) from the recorded samples
-/// (per bag file, in time order), each over the window its record names.
+/// and joints (per bag file, in time order), each over the window its record names.
 pub fn analyse(
     plan: &SweepPlan,
     complete: &[(usize, Recorded)],
     by_file: &[Vec<analysis::Sample>],
+    joints: &[analysis::tracking::RecordedJoints],
 ) -> anyhow::Result<Vec<ConditionResult>> {
     let dt_ns = (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64;
     // The fly of the prediction has the rig's joint spacing relative to the wing length.
@@ -780,8 +786,16 @@ pub fn analyse(
         plan.pair.moment_ratio(),
         &NondimScales::fly(plan.fly_frequency_hz),
     )?;
-    for r in &mut results {
+    let momentum = rig_model::WingMomentum::new(&plan.rig)?;
+    let none = analysis::tracking::RecordedJoints::default();
+    for (r, &(_, rec)) in results.iter_mut().zip(complete) {
         r.time_base = Some(plan.time_base);
+        let (from, to) = rec.window_ns;
+        let file = joints.get(rec.file_index).unwrap_or(&none);
+        match analysis::tracking::track(&r.name, file, from, to, dt_ns, &momentum) {
+            Ok(t) => r.tracking = Some(t),
+            Err(e) => tracing::warn!("{e}"),
+        }
     }
     Ok(results)
 }
