@@ -24,7 +24,7 @@ fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-/// A short sweep: the baseline and three maneuvers, 3 wingbeats each.
+/// A short sweep: the baseline, three maneuvers and the baseline again, 3 wingbeats each.
 fn sweep_file(dir: &Path) -> PathBuf {
     let rig = repo().join("config/rig/robofly.toml");
     let text = format!(
@@ -180,7 +180,8 @@ fn issue_7_kill_9_then_resume_equals_an_uninterrupted_run() {
         "resumed results differ from the uninterrupted run's"
     );
     let (sa, sb) = (condition_samples(&whole), condition_samples(&cut));
-    assert_eq!(sa.len(), 4);
+    // The baseline, three maneuvers and the baseline's repeat that closes their drift block.
+    assert_eq!(sa.len(), 5);
     assert_eq!(sa, sb, "recorded samples differ");
     // The resumed run appended a second file to the same bag.
     let files = robofly::record::BagReader::open(cut.join("bag"))

@@ -50,7 +50,11 @@ fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
             assert_eq!(o.underruns, 0);
             assert!(!o.disturbances.any(), "{:?}", o.disturbances);
             assert!(o.is_clean());
-            assert_eq!(o.results.len(), 3, "global + 2 maneuvers");
+            assert_eq!(
+                o.results.len(),
+                4,
+                "global + 2 maneuvers + the baseline repeated after them (drift_block)"
+            );
             // Forces differ by the planforms only; moments also by the joint spacing relative
             // to the wing length (fly: 1.0 mm on a 3.0 mm wing, robot: 0.11 m on 0.23 m).
             for r in o.results.iter().filter(|r| r.maneuver.is_some()) {
@@ -91,7 +95,7 @@ fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
             assert!(report.contains("## fz_up") && report.contains("## mz"));
             // Every sensor sample of every condition's window was in the recording (the
             // analysis refuses gaps); the count covers all three conditions.
-            assert!(o.samples > 3 * 3 * 3000, "{} samples", o.samples);
+            assert!(o.samples > 4 * 3 * 3000, "{} samples", o.samples);
         },
     );
 }

@@ -10,6 +10,15 @@
 //! converted to the fly with the quasi-steady force and moment ratios at the run's *actual*
 //! robot frequency ([`scaling::ScalingPair::force_ratio_at`]) and made non-dimensional as the
 //! seed's §9.1 does ([`kinematics::nondim`]).
+//!
+//! Before that, the sweep takes out what is not aerodynamics and does not cancel in the
+//! difference: the pose-dependent static load of the wings ([`static_load`]) and the sensor's
+//! drift between repeats of the baseline ([`drift`]); [`corrections`] records both per
+//! condition.
+
+pub mod corrections;
+pub mod drift;
+pub mod static_load;
 
 use std::fmt::Write as _;
 
@@ -255,6 +264,9 @@ pub struct ConditionResult {
     /// Why the measurement is excluded (its window, or the baseline's, has defective samples);
     /// `measured_star` is then NaN.
     pub excluded: Option<String>,
+    /// Static load and drift taken out of the measurement (`robot_mean` and `measured_star`
+    /// are after them).
+    pub corrections: corrections::Corrections,
 }
 
 /// Per-condition inputs to [`analyse`].
@@ -322,6 +334,7 @@ pub fn analyse(
                 predicted_star: scales.star6(&(c.predicted_fly - base_pred)),
                 window: c.window,
                 excluded,
+                corrections: corrections::Corrections::default(),
             }
         })
         .collect())
@@ -404,7 +417,9 @@ pub fn render_csv(results: &[ConditionResult]) -> String {
             let _ = write!(s, ",{p}_{a}");
         }
     }
-    s.push_str(",samples,sensor_saturated,actuator_limited,held,excluded\n");
+    s.push_str(",samples,sensor_saturated,actuator_limited,held,excluded");
+    s.push_str(&corrections::Corrections::csv_header());
+    s.push('\n');
     for r in results {
         let _ = write!(
             s,
@@ -426,12 +441,13 @@ pub fn render_csv(results: &[ConditionResult]) -> String {
         let w = &r.window;
         let _ = writeln!(
             s,
-            ",{},{},{},{},{}",
+            ",{},{},{},{},{}{}",
             w.samples,
             w.sensor_saturated,
             w.actuator_limited,
             w.held,
-            r.excluded.as_deref().unwrap_or("").replace(',', ";")
+            r.excluded.as_deref().unwrap_or("").replace(',', ";"),
+            r.corrections.csv_row()
         );
     }
     s

@@ -41,10 +41,11 @@ pub trait RigBackend: Send {
     /// Zero the F/T sensor at the current load.
     fn tare(&mut self);
     /// Start over from a fresh state whose random streams are seeded by `seed`, at rest in
-    /// the park pose (a lock-step simulation's segment start). Hardware cannot; it returns
-    /// `false` and keeps its state.
-    fn reset(&mut self, seed: u64) -> bool {
-        let _ = seed;
+    /// the park pose (a lock-step simulation's segment start), with the fresh state at rig
+    /// time `t0_ns` (ns): what is a function of absolute time (a transducer's temperature
+    /// drift) continues from there. Hardware cannot; it returns `false` and keeps its state.
+    fn reset(&mut self, seed: u64, t0_ns: i64) -> bool {
+        let _ = (seed, t0_ns);
         false
     }
 }
@@ -108,7 +109,7 @@ impl RigBackend for TrackingBackend {
             self.offset_torque[k] += self.last.torque[k];
         }
     }
-    fn reset(&mut self, _seed: u64) -> bool {
+    fn reset(&mut self, _seed: u64, _t0_ns: i64) -> bool {
         let inertia = self.inertia;
         *self = TrackingBackend {
             inertia,

@@ -260,6 +260,12 @@ struct Health {
     lost_steps: [i64; 2],
     saturations: u64,
     last_fault: Option<String>,
+    /// Measured joint angles of the last step (rad).
+    position: [f64; JOINTS],
+    /// The tare in force: rig time of the request (ns) and the measured joint angles then
+    /// (rad). `None`: the sensor reads against its untared zero (never tared, or the
+    /// simulator was restarted since).
+    tare: Option<(i64, [f64; JOINTS])>,
 }
 
 /// The rig node: endpoints, buffer, motion state and the backend, stepped by [`RigNode::run`].
@@ -632,7 +638,13 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
         if self.lockstep() {
             let start = req.start.as_nanos();
             if req.reset {
-                reset = self.backend.reset(req.seed);
+                // The fresh state is that of rig time `start − dt`: the first step lands on
+                // `start`.
+                reset = self.backend.reset(req.seed, start - self.dt_ns);
+                if reset {
+                    // A fresh simulator has a fresh, untared transducer.
+                    self.health.tare = None;
+                }
                 self.last_sp = JointSetpoint {
                     position: self.cfg.park_pose,
                     ..Default::default()
@@ -666,6 +678,9 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
 
     fn tare(&mut self) -> TriggerResponse {
         self.backend.tare();
+        // The pose the sensor is tared in, for the analysis to remove the wings' static load
+        // relative to it (diagnostics `tare_ns`, `tare_pose_rad`).
+        self.health.tare = Some((self.now_ns, self.health.position));
         TriggerResponse {
             success: true,
             message: "F/T sensor tared at the current load".into(),
@@ -807,6 +822,7 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
         s.commanded = sp.position;
         self.report.steps += 1;
         self.health.lost_steps = s.lost_steps;
+        self.health.position = s.position;
         if s.saturated {
             self.health.saturations += 1;
         }
@@ -1004,6 +1020,19 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
                     kv("saturated_steps", h.saturations.to_string()),
                     kv("last_fault", last_fault),
                     kv("fault_latched", self.buffer.fault_latched.to_string()),
+                    kv(
+                        "tare_ns",
+                        h.tare.map_or("none".into(), |(t, _)| t.to_string()),
+                    ),
+                    kv(
+                        "tare_pose_rad",
+                        h.tare.map_or("none".into(), |(_, p)| {
+                            p.iter()
+                                .map(|v| format!("{v:e}"))
+                                .collect::<Vec<_>>()
+                                .join(",")
+                        }),
+                    ),
                 ],
             }],
         }

@@ -119,11 +119,20 @@ impl RigBackend for SimRigBackend {
         s
     }
 
-    fn reset(&mut self, seed: u64) -> bool {
+    fn reset(&mut self, seed: u64, t0_ns: i64) -> bool {
         // The configuration was accepted by `new`, so building it again cannot fail; if it
         // did, the rig would keep its state and say so.
         match Rig::new(self.cfg.clone(), seed) {
-            Ok(rig) => {
+            Ok(mut rig) => {
+                // The transducer's slow drift is a function of absolute rig time: it goes on
+                // across the restart (sim_rig::sensor::ForceTorqueSensor::set_time_origin_s).
+                if rig
+                    .sensor_mut()
+                    .set_time_origin_s(t0_ns as f64 * 1e-9)
+                    .is_err()
+                {
+                    return false;
+                }
                 self.rig = rig;
                 self.last_cmd = Commands::default();
                 self.last = RigSample::default();

@@ -121,7 +121,25 @@ pub struct SweepConfig {
     /// the result is marked, its measured value is NaN and left out of plots) or `"fail"`
     /// (the sweep fails). Never averaged silently.
     pub flagged_windows: String,
+    /// Weight and buoyancy of the wings: `"model"` (default: `rig_model::StaticLoad` at the
+    /// recorded joint angles of every sample, minus at the pose the sensor was tared in, is
+    /// subtracted before averaging) or `"none"` (left in the measurement).
+    pub static_load: String,
+    /// Maneuver conditions per drift block: the baseline (global wingbeat) is repeated after
+    /// every `drift_block` maneuver conditions and at the end, and the baseline's drift is
+    /// removed linearly in rig time between consecutive repeats. 0: no repeats, no drift
+    /// correction. Default [`DEFAULT_DRIFT_BLOCK`].
+    pub drift_block: usize,
 }
+
+/// Default maneuver conditions per drift block. A repeat of the baseline costs one condition
+/// per eight (+12.5 % rig time). A block then spans ≈ 5 min of rig time at 0.27 Hz, over which
+/// the default transducer's warm-up is linear and its half-hour temperature swing nearly so:
+/// what the linear correction leaves of it (≤ 3·10⁻⁴ N on F_z) is below the bias random walk
+/// of a single condition (≈ 10⁻³ N). See docs/sweep.md.
+pub const DEFAULT_DRIFT_BLOCK: usize = 8;
+/// Largest `drift_block`.
+pub const MAX_DRIFT_BLOCK: usize = 100_000;
 
 impl Default for SweepConfig {
     fn default() -> Self {
@@ -142,6 +160,8 @@ impl Default for SweepConfig {
             control_rate_hz: 1000.0,
             transport: "ros2".into(),
             flagged_windows: "exclude".into(),
+            static_load: "model".into(),
+            drift_block: DEFAULT_DRIFT_BLOCK,
         }
     }
 }
@@ -192,6 +212,14 @@ impl SweepConfig {
             return Err(format!(
                 "flagged_windows = {:?}: expected \"exclude\" or \"fail\"",
                 self.flagged_windows
+            ));
+        }
+        crate::analysis::static_load::StaticLoadMode::from_key(&self.static_load)?;
+        if self.drift_block > MAX_DRIFT_BLOCK {
+            return Err(format!(
+                "drift_block = {} must be in 0..={MAX_DRIFT_BLOCK} (maneuver conditions between \
+                 two repeats of the baseline; 0 = no repeats, no drift correction)",
+                self.drift_block
             ));
         }
         for (i, m) in self.maneuvers.iter().enumerate() {
@@ -377,6 +405,9 @@ mod tests {
             ("name = \"\"", "name"),
             ("control_rate_hz = 1e9", "control_rate_hz"),
             ("maneuvers = [\"fz_up\", \"warp\"]", "maneuvers[1]"),
+            ("static_load = \"tare\"", "static_load"),
+            ("drift_block = 1000000", "drift_block"),
+            ("drift_block = -1", "drift_block"),
         ];
         for (text, key) in cases {
             let e = SweepConfig::from_toml_str(text, "probe.toml").expect_err(text);

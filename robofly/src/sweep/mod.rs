@@ -13,7 +13,7 @@ pub mod config;
 pub mod schedule;
 
 pub use config::{Condition, LIMIT_MARGIN_DEG, SweepConfig, describe_maneuver};
-pub use schedule::{Scheduled, mix_seed, schedule};
+pub use schedule::{Scheduled, bracket_with_baselines, mix_seed, schedule};
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -27,6 +27,7 @@ use kinematics::quasi_steady::{BodyMotion, QsConfig, QsModel};
 use kinematics::wingbeat::Wing;
 use scaling::{Reynolds, Scale, ScalingPair};
 
+use crate::analysis::static_load::{PoseRecord, StaticLoadMode};
 use crate::analysis::{self, ConditionInput, ConditionResult, SensorToStroke};
 use crate::controller::{
     self, Controller, RigMotorMap, SafetyLimits, Segment, SegmentTrajectory, StreamConfig,
@@ -126,7 +127,8 @@ impl SweepPlan {
             stroke_max_rad: rig.geometry.stroke_limit - margin,
             deviation_max_rad: rig.geometry.deviation_limit - margin,
         };
-        let conditions = cfg.conditions(limits)?;
+        // The baseline repeated around every block of maneuver conditions (drift brackets).
+        let conditions = bracket_with_baselines(cfg.conditions(limits)?, cfg.drift_block);
         let fly_f = conditions[0].wingbeat.frequency_hz;
         let pair = ScalingPair::new(
             Scale::SEED_FLY.with_frequency_hz(fly_f)?,
@@ -299,6 +301,7 @@ impl SweepRun {
     pub fn resume(out_dir: &Path) -> anyhow::Result<Self> {
         let plan = SweepPlan::load_run_dir(out_dir)?;
         let bag_dir = out_dir.join(files::BAG);
+        check_records_match(&bag_dir, &plan)?;
         let (mut bag, done_before) = open_for_resume(&bag_dir)?;
         controller::stream::add_recorded_topics(&mut bag, &crate::topics::Topics::default())?;
         let done_before: Vec<usize> = done_before
@@ -555,7 +558,18 @@ impl SweepRun {
             .collect();
         let n_samples: usize = by_file.iter().map(Vec::len).sum();
         let recorded: Vec<(usize, Recorded)> = complete.iter().map(|i| (*i, files[i])).collect();
-        let results = analyse(plan, &recorded, &by_file)?;
+        let static_mode =
+            StaticLoadMode::from_key(&plan.cfg.static_load).map_err(anyhow::Error::msg)?;
+        let poses = match static_mode {
+            StaticLoadMode::Model => PoseRecord::read(
+                &bag_dir,
+                &self.topics.joint_states,
+                &self.topics.diagnostics,
+                &self.topics.status_name,
+            )?,
+            StaticLoadMode::None => PoseRecord::default(),
+        };
+        let results = analyse(plan, &recorded, &by_file, &poses)?;
         let partial = complete.len() < plan.conditions.len();
         let mut header = vec![
             format!("sweep `{}` from {}", plan.cfg.name, plan.source),
@@ -583,6 +597,7 @@ impl SweepRun {
                 n_samples
             ),
         ];
+        header.extend(corrections_header(plan, &results));
         if partial {
             header.push(format!(
                 "PARTIAL: {} of {} conditions complete{}{}",
@@ -612,10 +627,9 @@ impl SweepRun {
             ));
         }
         let out = &self.out_dir;
-        write_atomic(
-            &out.join("report.md"),
-            analysis::render_markdown(&results, &header).as_bytes(),
-        )?;
+        let report = analysis::render_markdown(&results, &header)
+            + &analysis::corrections::render_drift_markdown(&results);
+        write_atomic(&out.join("report.md"), report.as_bytes())?;
         write_atomic(
             &out.join("results.csv"),
             analysis::render_csv(&results).as_bytes(),
@@ -652,23 +666,71 @@ fn unix_s() -> u64 {
 }
 
 /// Analyse the complete conditions of `plan` (index and record) from the recorded samples
-/// (per bag file, in time order), each over the window its record names.
+/// (per bag file, in time order), each over the window its record names. With
+/// `static_load = "model"` the wings' static load at the recorded joint angles (`poses`) is
+/// taken out of every sample first; with `drift_block > 0` the baseline's drift between its
+/// repeats is taken out of the means (`analysis::drift`).
 pub fn analyse(
     plan: &SweepPlan,
     complete: &[(usize, Recorded)],
     by_file: &[Vec<analysis::Sample>],
+    poses: &PoseRecord,
 ) -> anyhow::Result<Vec<ConditionResult>> {
+    use analysis::corrections::Corrections;
+    use analysis::drift::{DriftPoint, linear_drift};
+    use analysis::static_load::{self as sl, StaticModel};
     let dt_ns = (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64;
     let qs = QsModel::new(QsConfig::fly_horizontal_stroke_plane())?;
     let n_qs = 1000;
+    let mode = StaticLoadMode::from_key(&plan.cfg.static_load).map_err(anyhow::Error::msg)?;
+    let model = match mode {
+        StaticLoadMode::Model => Some(StaticModel::new(&plan.rig)?),
+        StaticLoadMode::None => None,
+    };
     let mut inputs = Vec::with_capacity(complete.len());
+    // Per input: static load and drift subtracted (sensor frame), corrections, extra defect.
+    let mut statics = Vec::with_capacity(complete.len());
+    let mut corr = Vec::with_capacity(complete.len());
+    let mut defects: Vec<Option<String>> = Vec::with_capacity(complete.len());
     // The baseline (global wingbeat, condition 0) must be complete for increments.
     for &(i, rec) in complete {
         let c = &plan.conditions[i];
         let (from, to) = rec.window_ns;
         let samples = by_file.get(rec.file_index).map_or(&[][..], Vec::as_slice);
-        let window = analysis::window(&c.name, samples, from, to, dt_ns)?;
-        if let Some(d) = window.defect()
+        let mut window = analysis::window(&c.name, samples, from, to, dt_ns)?;
+        let mut k = Corrections {
+            static_load: mode.name().into(),
+            window_mid_s: (from + to - dt_ns) as f64 * 0.5e-9,
+            ..Corrections::default()
+        };
+        let mut defect = None;
+        let mut removed = [0.0; 6];
+        if let Some(model) = &model {
+            let reports = poses.tares.get(rec.file_index).map_or(&[][..], Vec::as_slice);
+            let (tare, reported) = sl::tare_for_window(reports, rec.segment_ns, rec.window_ns);
+            let tare = tare.unwrap_or_else(|why| {
+                defect = Some(why);
+                None
+            });
+            k.tare_ns = tare.map(|t| t.0);
+            k.tare_reported = reported;
+            if !reported {
+                k.note = Some("the rig reported no tare state: its untared zero assumed".into());
+            }
+            let joints = poses.joints.get(rec.file_index).map_or(&[][..], Vec::as_slice);
+            removed = sl::window_static_mean(
+                &c.name,
+                samples,
+                joints,
+                rec.window_ns,
+                model,
+                tare.as_ref().map(|t| &t.1),
+            )?;
+            for (m, r) in window.mean.iter_mut().zip(&removed) {
+                *m -= r;
+            }
+        }
+        if let Some(d) = window.defect().or_else(|| defect.clone())
             && plan.cfg.flagged_windows == "fail"
         {
             anyhow::bail!(
@@ -687,18 +749,159 @@ pub fn analyse(
                 .wingbeat_average(&c.wingbeat, n_qs, &BodyMotion::STATIONARY)
                 .total(),
         });
+        statics.push(removed);
+        corr.push(k);
+        defects.push(defect);
     }
     if inputs.is_empty() || inputs[0].maneuver.is_some() {
         return Ok(Vec::new());
     }
+    // Drift: linear in rig time between the baseline's repeats.
+    let mut drifts = vec![analysis::drift::DriftCorrection::default(); inputs.len()];
+    if plan.cfg.drift_block > 0 {
+        let points: Vec<DriftPoint> = inputs
+            .iter()
+            .zip(&corr)
+            .zip(&defects)
+            .map(|((c, k), d)| DriftPoint {
+                t_s: k.window_mid_s,
+                baseline: c.maneuver.is_none(),
+                usable: c.window.defect().is_none() && d.is_none(),
+                mean: c.window.mean,
+            })
+            .collect();
+        drifts = linear_drift(&points);
+        for (c, d) in inputs.iter_mut().zip(&drifts) {
+            for (m, v) in c.window.mean.iter_mut().zip(&d.drift) {
+                *m -= v;
+            }
+        }
+    }
     let frame = SensorToStroke::from_geometry(&rig_model::RigGeometry::new(&plan.rig));
-    Ok(analysis::analyse(
-        &inputs,
-        &frame,
-        plan.pair.force_ratio(),
-        plan.pair.moment_ratio(),
-        &NondimScales::fly(plan.fly_frequency_hz),
-    )?)
+    let (fr, mr) = (plan.pair.force_ratio(), plan.pair.moment_ratio());
+    let scales = NondimScales::fly(plan.fly_frequency_hz);
+    let mut results = analysis::analyse(&inputs, &frame, fr, mr, &scales)?;
+    let to_star = |l: kinematics::quasi_steady::Loads| {
+        scales.star6(&kinematics::quasi_steady::Loads {
+            force_n: l.force_n / fr,
+            moment_nm: l.moment_nm / mr,
+        })
+    };
+    let base_static = frame.apply(&statics[0]);
+    let base_defect = defects[0].clone();
+    for (((r, mut k), (s, d)), defect) in results
+        .iter_mut()
+        .zip(corr)
+        .zip(statics.iter().zip(&drifts))
+        .zip(defects)
+    {
+        let st = frame.apply(s);
+        k.static_robot = st.to_array();
+        k.static_star = to_star(st - base_static);
+        let dr = frame.apply(&d.drift);
+        k.drift_robot = dr.to_array();
+        k.drift_star = to_star(dr);
+        k.drift_block = d.block;
+        k.block_drift_robot = d.block_drift.map(|b| frame.apply(&b).to_array());
+        if d.open && plan.cfg.drift_block > 0 {
+            let open = "open drift block: no usable baseline after it, drift held at the last one's";
+            k.note = Some(match k.note.take() {
+                Some(n) => format!("{n}; {open}"),
+                None => open.into(),
+            });
+        }
+        r.corrections = k;
+        // A tare inside the window (or the baseline's) excludes the measurement.
+        let extra = defect.or_else(|| base_defect.as_ref().map(|d| format!("baseline: {d}")));
+        if let (None, Some(why)) = (&r.excluded, extra) {
+            r.excluded = Some(why);
+            r.measured_star = [f64::NAN; 6];
+        }
+    }
+    Ok(results)
+}
+
+/// Report header lines on what was taken out of the measurements.
+fn corrections_header(plan: &SweepPlan, results: &[ConditionResult]) -> Vec<String> {
+    let mut lines = Vec::new();
+    let tares: std::collections::BTreeSet<Option<i64>> =
+        results.iter().map(|r| r.corrections.tare_ns).collect();
+    let tare = if tares.iter().all(Option::is_none) {
+        "the sensor was not tared: readings against its untared zero, the whole static load \
+         at the executed pose is removed"
+            .to_string()
+    } else {
+        format!(
+            "relative to the pose of the tare at {}",
+            tares
+                .iter()
+                .map(|t| t.map_or("none".into(), |t| format!("{:.3} s", t as f64 * 1e-9)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
+    lines.push(match plan.cfg.static_load.as_str() {
+        "model" => format!(
+            "static load of the wings (weight and buoyancy): static_load = \"model\" — the rig \
+             model's at the recorded joint angles of every sample, minus at the tare pose, \
+             subtracted before averaging; {tare}"
+        ),
+        _ => "static load of the wings (weight and buoyancy): static_load = \"none\" — left in \
+              the measurement (its pose-dependent moment does not cancel in the difference)"
+            .to_string(),
+    });
+    let repeats = plan
+        .conditions
+        .iter()
+        .filter(|c| c.maneuver.is_none())
+        .count()
+        .saturating_sub(1);
+    lines.push(if plan.cfg.drift_block > 0 {
+        format!(
+            "sensor drift: the baseline repeated after every {} maneuver conditions ({repeats} \
+             repeats); its drift removed linearly in rig time between repeats (table below)",
+            plan.cfg.drift_block
+        )
+    } else {
+        "sensor drift: not corrected (drift_block = 0: the baseline is measured once)".into()
+    });
+    lines
+}
+
+/// Refuse to resume a run folder whose recorded conditions are not where the sweep definition
+/// now puts them (a folder written before `drift_block` existed reads as drift_block = 8).
+fn check_records_match(bag_dir: &Path, plan: &SweepPlan) -> anyhow::Result<()> {
+    let Ok(reader) = crate::record::BagReader::open(bag_dir) else {
+        // A bag a kill left without a footer: the repair in open_for_resume deals with it.
+        return Ok(());
+    };
+    let Ok(records) = reader.metadata() else {
+        return Ok(());
+    };
+    for m in records {
+        let Some(i) = m
+            .name
+            .strip_prefix("condition/")
+            .and_then(|i| i.parse::<usize>().ok())
+        else {
+            continue;
+        };
+        let (Some(name), planned) = (m.entries.get("name"), plan.schedule.get(i)) else {
+            continue;
+        };
+        if planned.map(|s| &s.name) != Some(name) {
+            anyhow::bail!(
+                "{}: record {} is condition `{name}`, but the sweep definition puts {} there; \
+                 the folder was written with another layout of the sweep (before drift_block \
+                 existed, set drift_block = 0 in its {})",
+                bag_dir.display(),
+                m.name,
+                planned.map_or("nothing".into(), |s| format!("`{}`", s.name)),
+                files::SWEEP
+            );
+        }
+    }
+    Ok(())
 }
 
 /// Make everything written so far durable (the condition's record included).
@@ -713,6 +916,8 @@ pub struct Recorded {
     pub file_index: usize,
     /// The averaging window (rig time, ns).
     pub window_ns: (i64, i64),
+    /// The segment: its first and last setpoint (rig time, ns).
+    pub segment_ns: (i64, i64),
 }
 
 /// The complete conditions of a bag folder: `condition/NNN` records.
@@ -738,6 +943,7 @@ pub fn complete_conditions(bag_dir: &Path) -> anyhow::Result<BTreeMap<usize, Rec
             Recorded {
                 file_index: m.file_index,
                 window_ns: (get("average_from_ns")?, get("average_to_ns")?),
+                segment_ns: (get("start_ns")?, get("end_ns")?),
             },
         );
     }

@@ -38,6 +38,46 @@ pub fn mix_seed(seed: u64, index: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// Bracket the maneuver conditions with repeats of the baseline: `conditions[0]` (the
+/// global wingbeat) is repeated after every `block` maneuver conditions and after the last
+/// one, so that every block of at most `block` maneuver conditions lies between two baseline
+/// measurements (for the drift correction, [`crate::analysis::drift`]). The repeats are named
+/// `global#1`, `global#2`, …; `block = 0` leaves the list as it is. A function of the sweep
+/// definition alone, like the rest of the timeline.
+pub fn bracket_with_baselines(conditions: Vec<Condition>, block: usize) -> Vec<Condition> {
+    if block == 0 || conditions.len() < 2 || conditions[0].maneuver.is_some() {
+        return conditions;
+    }
+    let base = conditions[0].clone();
+    let repeat = |k: usize| Condition {
+        name: format!("{}#{k}", base.name),
+        notes: vec![format!(
+            "repeat {k} of the baseline: closes drift block {k} (every {block} maneuver \
+             conditions)"
+        )],
+        ..base.clone()
+    };
+    let mut out = Vec::with_capacity(conditions.len() + conditions.len() / block + 1);
+    let mut in_block = 0;
+    let mut repeats = 0;
+    for c in conditions {
+        let maneuver = c.maneuver.is_some();
+        out.push(c);
+        if maneuver {
+            in_block += 1;
+            if in_block == block {
+                repeats += 1;
+                out.push(repeat(repeats));
+                in_block = 0;
+            }
+        }
+    }
+    if in_block > 0 {
+        out.push(repeat(repeats + 1));
+    }
+    out
+}
+
 /// Lay the conditions out on the rig's timeline at `robot_frequency_hz` (Hz).
 pub fn schedule(
     cfg: &SweepConfig,
@@ -76,6 +116,47 @@ pub fn schedule(
 mod tests {
     use super::*;
     use kinematics::maneuver::RigLimits;
+
+    #[test]
+    fn baseline_repeats_bracket_every_block() {
+        let cfg = SweepConfig {
+            maneuvers: vec!["fz_up".into(), "mz".into(), "fx_back".into()],
+            fractions: vec![0.5, 1.0],
+            ..SweepConfig::default()
+        };
+        let conds = cfg.conditions(RigLimits::default()).expect("conditions");
+        assert_eq!(conds.len(), 7);
+        let names = |c: &[Condition]| c.iter().map(|c| c.name.clone()).collect::<Vec<_>>();
+        assert_eq!(names(&bracket_with_baselines(conds.clone(), 0)), names(&conds));
+        let b = bracket_with_baselines(conds.clone(), 4);
+        assert_eq!(
+            names(&b),
+            [
+                "global",
+                "fz_up@0.50",
+                "fz_up@1.00",
+                "mz@0.50",
+                "mz@1.00",
+                "global#1",
+                "fx_back@0.50",
+                "fx_back@1.00",
+                "global#2"
+            ]
+        );
+        // A block that fills up exactly is closed once, not twice.
+        let b3 = bracket_with_baselines(conds.clone(), 3);
+        assert_eq!(b3.len(), 7 + 2);
+        assert_eq!(b3.last().map(|c| c.name.as_str()), Some("global#2"));
+        // One block for everything: the baseline before and after.
+        let b1 = bracket_with_baselines(conds.clone(), 100);
+        assert_eq!(names(&b1)[7], "global#1");
+        assert_eq!(b1.len(), 8);
+        for c in b.iter().filter(|c| c.maneuver.is_none()) {
+            assert_eq!(c.wingbeat, conds[0].wingbeat);
+        }
+        // Deterministic: the timeline of the bracketed list is a function of the definition.
+        assert_eq!(schedule(&cfg, &b, 0.26), schedule(&cfg, &b, 0.26));
+    }
 
     #[test]
     fn the_timeline_depends_on_the_sweep_only_and_segments_do_not_overlap() {

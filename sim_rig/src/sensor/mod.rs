@@ -273,6 +273,8 @@ pub struct ForceTorqueSensor {
     tare_acc: Option<TareAccumulator>,
     last_tare: Option<TareResult>,
     rejected_steps: u64,
+    /// Absolute rig time of this sensor's `t = 0` (s): see [`ForceTorqueSensor::set_time_origin_s`].
+    time_origin_s: f64,
 }
 
 impl ForceTorqueSensor {
@@ -301,6 +303,7 @@ impl ForceTorqueSensor {
             tare_acc: None,
             last_tare: None,
             rejected_steps: 0,
+            time_origin_s: 0.0,
         })
     }
 
@@ -437,13 +440,38 @@ impl ForceTorqueSensor {
         Ok(())
     }
 
+    /// Place this sensor's clock on the rig's: its `t = 0` is the absolute rig time
+    /// `t0_s` (s). The temperature term `k · ΔT`, the drifting-bias faults and the intervals of
+    /// every fault are functions of the absolute time `t0_s + t`, so a simulator restarted for
+    /// each segment of a stream (with the segment's start as origin) sees the same slow drift a
+    /// transducer powered on through the whole run would. The bias random walk and the sample
+    /// grid stay on the sensor's own clock. Default 0.
+    pub fn set_time_origin_s(&mut self, t0_s: f64) -> Result<(), SensorError> {
+        if !t0_s.is_finite() {
+            return Err(SensorError::Config {
+                field: "time_origin_s".into(),
+                value: t0_s,
+                reason: "must be finite",
+            });
+        }
+        self.time_origin_s = t0_s;
+        Ok(())
+    }
+
+    /// Absolute rig time of this sensor's `t = 0` (s).
+    pub fn time_origin_s(&self) -> f64 {
+        self.time_origin_s
+    }
+
     /// Remove the tare (bias = 0) and cancel a collecting one.
     pub fn clear_tare(&mut self) {
         self.tare_gauges = [0.0; 6];
         self.tare_acc = None;
     }
 
-    fn bias(&mut self, t: f64, dt: f64) -> [f64; 6] {
+    fn bias(&mut self, t_local: f64, dt: f64) -> [f64; 6] {
+        // Slow terms follow the absolute rig time.
+        let t = self.time_origin_s + t_local;
         let b = &self.config.bias;
         let dtemp = b.temperature.delta_k(t);
         let sq = dt.sqrt();
@@ -550,12 +578,14 @@ impl ForceTorqueSensor {
     }
 
     fn finalize(&mut self, k: i64, tk: f64, mut g: [f64; 6]) {
+        // Fault intervals and the temperature are on the absolute rig clock.
+        let tk_abs = self.time_origin_s + tk;
         // Noise is drawn for every sample instant, delivered or not, so that a dropout does not
         // shift the noise of later samples.
         let mut sigma = self.config.noise_std;
         for f in &self.config.faults {
             if let Fault::NoiseBurst { noise_std, .. } = f
-                && f.active(tk)
+                && f.active(tk_abs)
             {
                 for i in 0..6 {
                     sigma[i] = sigma[i].hypot(noise_std[i]);
@@ -574,7 +604,7 @@ impl ForceTorqueSensor {
             .config
             .faults
             .iter()
-            .any(|f| matches!(f, Fault::Dropout { .. }) && f.active(tk))
+            .any(|f| matches!(f, Fault::Dropout { .. }) && f.active(tk_abs))
         {
             self.gap = true;
             return;
@@ -583,7 +613,7 @@ impl ForceTorqueSensor {
         let rail = self.config.adc.map_or(10.0, |a| a.range_v);
         for f in &self.config.faults {
             if let Fault::Saturation { channels, .. } = f
-                && f.active(tk)
+                && f.active(tk_abs)
             {
                 for i in 0..6 {
                     if channels[i] {
@@ -634,7 +664,7 @@ impl ForceTorqueSensor {
             over_range,
             dropped: std::mem::take(&mut self.gap),
             tare_in_progress,
-            temperature_delta_k: self.config.bias.temperature.delta_k(tk),
+            temperature_delta_k: self.config.bias.temperature.delta_k(tk_abs),
         });
     }
 }

@@ -571,3 +571,59 @@ fn over_range_is_judged_on_the_untared_load() {
     let samples = run(&mut s, 0.01, 1e-3, |_| [0.0, 0.0, 30.0, 0.0, 0.0, 0.0]);
     assert!(samples.iter().all(|x| !x.over_range.iter().any(|o| *o)));
 }
+
+#[test]
+fn slow_terms_follow_the_absolute_time_across_a_restart() {
+    // A transducer powered through 0–3 s, and one restarted at 1.5 s with that origin (as a
+    // simulator restarted for each segment is): the temperature term, the drifting bias and
+    // the fault intervals agree at the same absolute time.
+    let cfg = SensorConfig {
+        faults: vec![
+            Fault::DriftingBias {
+                start_s: 1.0,
+                end_s: 2.5,
+                rate_per_s: [0.0, 0.3, 0.5, 0.0, 0.01, 0.0],
+            },
+            Fault::Dropout {
+                start_s: 2.0,
+                end_s: 2.1,
+            },
+        ],
+        bias: BiasConfig {
+            temperature_coeff_per_k: [0.1, 0.0, 0.02, 0.0, 0.0, 1e-3],
+            temperature: TemperatureProfile {
+                offset_k: 0.1,
+                rate_k_per_s: 0.5,
+                amplitude_k: 0.2,
+                period_s: 1.7,
+            },
+            ..BiasConfig::zero()
+        },
+        ..SensorConfig::ideal()
+    };
+    let mut whole = ForceTorqueSensor::new(cfg.clone(), 1).unwrap();
+    let a = run(&mut whole, 3.0, 1e-3, |_| [0.0; 6]);
+    let mut restarted = ForceTorqueSensor::new(cfg, 2).unwrap();
+    restarted.set_time_origin_s(1.5).unwrap();
+    assert_eq!(restarted.time_origin_s(), 1.5);
+    assert!(restarted.set_time_origin_s(f64::NAN).is_err());
+    let b = run(&mut restarted, 1.5, 1e-3, |_| [0.0; 6]);
+    let at = |t: f64| {
+        a.iter()
+            .find(|x| (x.t_s - t).abs() < 1e-9)
+            .unwrap_or_else(|| panic!("no sample at {t}"))
+    };
+    let mut compared = 0;
+    for x in &b {
+        let y = at(x.t_s + 1.5);
+        for i in 0..6 {
+            assert!((x.wrench[i] - y.wrench[i]).abs() < 1e-9, "t {} axis {i}", x.t_s);
+        }
+        assert!((x.temperature_delta_k - y.temperature_delta_k).abs() < 1e-12);
+        compared += 1;
+    }
+    // The dropout 2.0–2.1 s (absolute) is 0.5–0.6 s on the restarted sensor's clock.
+    assert_eq!(compared, 1500 - 100);
+    assert!(b.iter().all(|x| !(0.5..0.6).contains(&x.t_s)));
+    assert!(b.iter().any(|x| x.dropped));
+}
