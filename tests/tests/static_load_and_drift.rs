@@ -101,18 +101,16 @@ fn inertia_over_windows(
         }
     }
     js.sort_by_key(|s| s.0);
-    let at = |t: i64| {
-        let k = js.partition_point(|s| s.0 < t);
-        assert_eq!(js[k].0, t, "joint state at {t} ns");
-        momentum(rig, &js[k].1, &js[k].2)
-    };
+    let at = |k: usize| momentum(rig, &js[k].1, &js[k].2);
     results
         .iter()
         .zip(windows)
         .map(|(_, &(from, to))| {
-            let dt = 1_000_000;
-            let (a, b) = (at(from - dt), at(to - dt));
-            let len = (to - from) as f64 * 1e-9;
+            // The step before the window's first sample, and its last sample.
+            let first = js.partition_point(|s| s.0 < from);
+            let last = js.partition_point(|s| s.0 < to) - 1;
+            let (a, b) = (at(first - 1), at(last));
+            let len = (js[last].0 - js[first - 1].0) as f64 * 1e-9;
             std::array::from_fn(|i| -(b[i] - a[i]) / len)
         })
         .collect()
@@ -202,8 +200,12 @@ fn heavy_wings_without_fluid_give_zero_increments_once_their_weight_is_subtracte
                     r.corrections.static_robot[4] - o.results[0].corrections.static_robot[4],
                 );
                 for i in 0..6 {
-                    // What is left is the wings' inertia over a not exactly periodic window.
-                    let tol = if i < 3 { 2e-3 } else { 2e-4 };
+                    // What is left is the wings' inertia over a not exactly periodic window
+                    // (measured: up to 1.6·10⁻³ N and 2.1·10⁻⁴ N·m), as the change of their
+                    // momentum tells it up to the 1 ms discretisation of the inertial load
+                    // (measured: 9·10⁻⁵ N, 6·10⁻⁵ N·m).
+                    let (bound, tol) = if i < 3 { (3e-3, 3e-4) } else { (5e-4, 1.5e-4) };
+                    assert!(model[k][i].abs() < bound, "{} axis {i}: {:e}", r.name, model[k][i]);
                     assert!(
                         (model[k][i] - di[i]).abs() < tol,
                         "{} axis {i}: {:e} against inertia {:e}",
@@ -220,10 +222,11 @@ fn heavy_wings_without_fluid_give_zero_increments_once_their_weight_is_subtracte
                     );
                 }
             }
-            // Left in, the weight's pitch moment does not cancel.
+            // Left in, the weight's pitch moment does not cancel (measured: −0.153, +0.163,
+            // −0.094 N·m).
             for k in 1..4 {
                 assert!(
-                    left_in[k][4].abs() > 0.01,
+                    left_in[k][4].abs() > 0.05,
                     "{}: ΔM_y {:e} with the static load left in",
                     o.results[k].name,
                     left_in[k][4]
@@ -335,10 +338,18 @@ fn a_linear_sensor_drift_is_removed_between_baseline_repeats() {
                     ra.corrections.block_drift_robot.expect("block drift"),
                     rb.corrections.block_drift_robot.expect("block drift"),
                 );
+                eprintln!(
+                    "block {}: drift B − A {:?} against {:?}",
+                    k / 2,
+                    std::array::from_fn::<f64, 6, _>(|i| db[i] - da[i]),
+                    per_s.map(|v| v * span)
+                );
                 for i in 0..6 {
                     let want = per_s[i] * span;
+                    // Within the ADC's resolution averaged over a window (≈ 5·10⁻⁵ N).
+                    let tol = if i < 3 { 2e-4 } else { 2e-5 };
                     assert!(
-                        ((db[i] - da[i]) - want).abs() < 2e-3 * want.abs().max(1e-3),
+                        ((db[i] - da[i]) - want).abs() < tol,
                         "block {} axis {i}: {:e} against {want:e}",
                         k / 2,
                         db[i] - da[i]

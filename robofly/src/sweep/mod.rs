@@ -698,9 +698,16 @@ pub fn analyse(
         let (from, to) = rec.window_ns;
         let samples = by_file.get(rec.file_index).map_or(&[][..], Vec::as_slice);
         let mut window = analysis::window(&c.name, samples, from, to, dt_ns)?;
+        // The mean of a linear drift over the window is its value at the window's middle:
+        // halfway between its first and its last sample.
+        let (lo, hi) = (
+            samples.partition_point(|s| s.t_ns < from),
+            samples.partition_point(|s| s.t_ns < to),
+        );
+        let mid_ns = (samples[lo].t_ns + samples[hi - 1].t_ns) as f64 * 0.5;
         let mut k = Corrections {
             static_load: mode.name().into(),
-            window_mid_s: (from + to - dt_ns) as f64 * 0.5e-9,
+            window_mid_s: mid_ns * 1e-9,
             ..Corrections::default()
         };
         let mut defect = None;
