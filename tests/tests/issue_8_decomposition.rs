@@ -13,20 +13,20 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 /// (condition, component) → [quasi_steady, centre of pressure, wagner, added mass, inertia,
-/// gravity/buoyancy, sensor], replay identical.
-type Rows = Vec<(String, String, [f64; 7], bool)>;
+/// gravity/buoyancy, static load removed, drift removed, sensor], replay identical.
+type Rows = Vec<(String, String, [f64; 9], bool)>;
 
 fn rows(csv: &str) -> Rows {
     csv.lines()
         .skip(1)
         .map(|line| {
             let f: Vec<&str> = line.split(',').collect();
-            assert_eq!(f.len(), 10, "{line}");
-            let mut v = [0.0; 7];
-            for (x, s) in v.iter_mut().zip(&f[2..9]) {
+            assert_eq!(f.len(), 12, "{line}");
+            let mut v = [0.0; 9];
+            for (x, s) in v.iter_mut().zip(&f[2..11]) {
                 *x = s.parse().expect("number");
             }
-            (f[0].to_string(), f[1].to_string(), v, f[9] == "true")
+            (f[0].to_string(), f[1].to_string(), v, f[11] == "true")
         })
         .collect()
 }
@@ -89,7 +89,7 @@ fn decomposition_on_the_default_rig() {
                 v[0]
             );
             // The transducer's share is small.
-            assert!(v[6].abs() < 0.02 * meas.abs(), "{name}: sensor {:e}", v[6]);
+            assert!(v[8].abs() < 0.02 * meas.abs(), "{name}: sensor {:e}", v[8]);
         }
         // The wings' weight in oil: no force increment (a constant force), but a
         // pose-dependent pitch moment on the pitch maneuver.

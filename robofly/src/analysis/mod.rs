@@ -8,12 +8,19 @@
 //! periodic wingbeats; gravity and buoyancy of the wings largely cancel in the difference
 //! (what is left of them is part of the measurement, as on the real rig). The difference is
 //! converted to the fly with the quasi-steady force and moment ratios at the run's *actual*
-//! robot frequency ([`scaling::ScalingPair::force_ratio_at`]; the pair from the rig's own wing
-//! and fluid, [`time_base`]) and made non-dimensional as the seed's §9.1 does
-//! ([`kinematics::nondim`]).
+//! robot frequency ([`scaling::ScalingPair::force_ratio_at`]) and made non-dimensional as the
+//! seed's §9.1 does ([`kinematics::nondim`]).
+//!
+//! Before that, the sweep takes out what is not aerodynamics and does not cancel in the
+//! difference: the pose-dependent static load of the wings ([`static_load`]) and the sensor's
+//! drift between repeats of the baseline ([`drift`]); [`corrections`] records both per
+//! condition. The pair comes from the rig's own wing and fluid ([`time_base`]); [`tracking`]
+//! reports how well the executed motion followed the commanded one and how periodic it was.
 
+pub mod corrections;
+pub mod drift;
+pub mod static_load;
 pub mod time_base;
-
 pub mod tracking;
 
 use std::fmt::Write as _;
@@ -268,6 +275,9 @@ pub struct ConditionResult {
     /// Tracking error and periodicity of the executed motion over the window
     /// ([`tracking`]); `None` without recorded joint states.
     pub tracking: Option<tracking::Tracking>,
+    /// Static load and drift taken out of the measurement (`robot_mean` and `measured_star`
+    /// are after them).
+    pub corrections: corrections::Corrections,
 }
 
 /// Per-condition inputs to [`analyse`].
@@ -340,6 +350,7 @@ pub fn analyse(
                 excluded,
                 time_base: None,
                 tracking: None,
+                corrections: corrections::Corrections::default(),
             }
         })
         .collect())
@@ -437,6 +448,7 @@ pub fn render_csv(results: &[ConditionResult]) -> String {
     }
     s.push_str(",samples,sensor_saturated,actuator_limited,held,excluded");
     s.push_str(tracking::CSV_HEADER);
+    s.push_str(&corrections::Corrections::csv_header());
     s.push(',');
     s.push_str(time_base::TimeBase::CSV_HEADER);
     s.push('\n');
@@ -462,13 +474,14 @@ pub fn render_csv(results: &[ConditionResult]) -> String {
         let w = &r.window;
         let _ = write!(
             s,
-            ",{},{},{},{},{}{},",
+            ",{},{},{},{},{}{}{},",
             w.samples,
             w.sensor_saturated,
             w.actuator_limited,
             w.held,
             r.excluded.as_deref().unwrap_or("").replace(',', ";"),
-            tracking::csv_fields(r.tracking.as_ref())
+            tracking::csv_fields(r.tracking.as_ref()),
+            r.corrections.csv_row()
         );
         let tb = r.time_base.as_ref().map(time_base::TimeBase::csv_fields);
         let _ = writeln!(s, "{}", tb.unwrap_or_else(|| ",".repeat(7)));

@@ -9,8 +9,9 @@
 //! sample against the recorded wrench of the averaging window; only a bit-identical replay is
 //! decomposed (otherwise the condition says so). Each term is then averaged over the window,
 //! taken to the stroke-plane frame, baseline-subtracted and scaled to ΔF*, ΔM* exactly as the
-//! measurement is; `sensor` is the measured increment minus the sum of the terms (the
-//! transducer's bias, noise, filter and quantisation).
+//! measurement is; `sensor` is the measured increment minus the sum of the terms and of what
+//! the analysis removed (static load model, drift): the transducer's bias, noise, filter and
+//! quantisation.
 
 use serde::Serialize;
 
@@ -34,7 +35,13 @@ pub struct Decomposition {
     /// ΔF*, ΔM* of each truth term (seed units), in the order of [`TERMS`]; NaN when the
     /// replay is not identical to the recording.
     pub terms: [[f64; 6]; 6],
-    /// Measured increment minus the sum of the terms: the sensor's share (seed units).
+    /// What the analysis removed from the measurement as the wings' static load (the rig
+    /// model's weight and buoyancy at the recorded poses; seed units, `−static_star`).
+    pub static_load_removed: [f64; 6],
+    /// What the analysis removed as sensor drift (seed units, `−drift_star`).
+    pub drift_removed: [f64; 6],
+    /// Measured increment minus the terms and the removed corrections: the sensor's share
+    /// (seed units).
     pub sensor: [f64; 6],
     /// Whether the replayed samples of the window equal the recorded ones bit for bit.
     pub replay_identical: bool,
@@ -173,6 +180,9 @@ pub fn decompose(
             let identical = base_ok && r.mismatches == 0;
             let mut terms = [[f64::NAN; 6]; 6];
             let mut sensor = [f64::NAN; 6];
+            let k = &result.corrections;
+            let static_load_removed = k.static_star.map(|v| -v);
+            let drift_removed = k.drift_star.map(|v| -v);
             if identical {
                 for (t, (m, b)) in terms
                     .iter_mut()
@@ -181,12 +191,17 @@ pub fn decompose(
                     *t = star(&frame, m, b, ratios, &scales);
                 }
                 for (k, s) in sensor.iter_mut().enumerate() {
-                    *s = result.measured_star[k] - terms.iter().map(|t| t[k]).sum::<f64>();
+                    *s = result.measured_star[k]
+                        - terms.iter().map(|t| t[k]).sum::<f64>()
+                        - static_load_removed[k]
+                        - drift_removed[k];
                 }
             }
             Some(Decomposition {
                 name: c.name.clone(),
                 terms,
+                static_load_removed,
+                drift_removed,
                 sensor,
                 replay_identical: identical,
                 replay_mismatches: r.mismatches,
@@ -202,7 +217,7 @@ pub fn render_csv(d: &[Decomposition]) -> String {
         s.push(',');
         s.push_str(t);
     }
-    s.push_str(",sensor,replay_identical\n");
+    s.push_str(",static_load_removed,drift_removed,sensor,replay_identical\n");
     for c in d {
         for (k, comp) in ["Fx*", "Fy*", "Fz*", "Mx*", "My*", "Mz*"]
             .iter()
@@ -212,7 +227,10 @@ pub fn render_csv(d: &[Decomposition]) -> String {
             for t in &c.terms {
                 s.push_str(&format!(",{:e}", t[k]));
             }
-            s.push_str(&format!(",{:e},{}\n", c.sensor[k], c.replay_identical));
+            s.push_str(&format!(
+                ",{:e},{:e},{:e},{}\n",
+                c.static_load_removed[k], c.drift_removed[k], c.sensor[k], c.replay_identical
+            ));
         }
     }
     s
@@ -224,14 +242,15 @@ pub fn render_markdown(d: &[Decomposition], results: &[ConditionResult]) -> Stri
         "## Truth-term decomposition (built-in simulated rig)\n\n\
          Each condition replayed through the simulator with its seed and setpoints (checked \
          sample for sample against the recording); each truth term's share of the measured \
-         increment on the maneuver's axis (seed units); `sensor` = measured − Σ terms.\n\n",
+         increment on the maneuver's axis (seed units); the analysis removed the static load \
+         and drift columns from the measurement; `sensor` = measured − Σ terms − removed.\n\n",
     );
     s.push_str("| condition | measured |");
     for t in TERMS {
         s.push_str(&format!(" {t} |"));
     }
-    s.push_str(" sensor |\n|---|---:|");
-    for _ in 0..=TERMS.len() {
+    s.push_str(" static load removed | drift removed | sensor |\n|---|---:|");
+    for _ in 0..TERMS.len() + 3 {
         s.push_str("---:|");
     }
     s.push('\n');
@@ -251,7 +270,10 @@ pub fn render_markdown(d: &[Decomposition], results: &[ConditionResult]) -> Stri
         for t in &c.terms {
             s.push_str(&format!(" {:.3e} |", t[axis]));
         }
-        s.push_str(&format!(" {:.3e} |\n", c.sensor[axis]));
+        s.push_str(&format!(
+            " {:.3e} | {:.3e} | {:.3e} |\n",
+            c.static_load_removed[axis], c.drift_removed[axis], c.sensor[axis]
+        ));
     }
     s
 }
