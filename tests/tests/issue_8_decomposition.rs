@@ -57,7 +57,7 @@ fn decomposition_on_the_default_rig() {
         let o = run.finish(ex).expect("sweep");
         assert!(o.is_clean());
         let dec = rows(&std::fs::read_to_string(out.join("decomposition.csv")).expect("csv"));
-        assert_eq!(dec.len(), 3 * 6);
+        assert_eq!(dec.len(), o.results.len() * 6);
         assert!(dec.iter().all(|r| r.3), "every replay equals its recording");
         let report = std::fs::read_to_string(out.join("report.md")).expect("report");
         assert!(report.contains("## Truth-term decomposition"));

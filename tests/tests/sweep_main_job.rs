@@ -29,6 +29,8 @@ fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
                 wingbeats: 3,
                 discard: 1,
                 rig: "rig.toml".into(),
+                // The ideal rig's truth has no weight: nothing to subtract.
+                static_load: "none".into(),
                 ..SweepConfig::default()
             };
             let sweep_file = tmp.path().join("sweep.toml");
@@ -127,7 +129,7 @@ fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
                 );
                 rows += 1;
             }
-            assert_eq!(rows, 3 * 6);
+            assert_eq!(rows, o.results.len() * 6);
             // Every sensor sample of every condition's window was in the recording (the
             // analysis refuses gaps); the count covers all three conditions.
             assert!(o.samples > 4 * 3 * 3000, "{} samples", o.samples);

@@ -87,6 +87,10 @@ fn replay(
     let dt_ns = (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64;
     let dt_s = dt_ns as f64 * 1e-9;
     let mut backend = SimRigBackend::new(plan.rig.clone(), s.seed)?;
+    // As the rig node restarts it at the segment's begin: the first step lands on the start.
+    if !crate::rig::RigBackend::reset(&mut backend, s.seed, s.start_ns - dt_ns) {
+        anyhow::bail!("condition `{}`: the simulator cannot be restarted", s.name);
+    }
     let (from, to) = rec.window_ns;
     let mut sums = [[0.0; 6]; 6];
     let mut n = 0usize;
