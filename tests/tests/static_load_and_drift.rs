@@ -14,6 +14,9 @@
 //!    corrected increments equal the drift-free run's within the ADC's resolution, while the
 //!    uncorrected ones are off by the drift between the condition and the first baseline.
 
+// 6-axis loops over several arrays read clearer with indices.
+#![allow(clippy::needless_range_loop)]
+
 use robofly::analysis::ConditionResult;
 use robofly::sweep::{SweepConfig, SweepOutcome, SweepPlan, SweepRun};
 use robofly::transport::ros2::NetworkConfig;
@@ -146,7 +149,11 @@ fn heavy_wings_without_fluid_give_zero_increments_once_their_weight_is_subtracte
             assert_eq!(cfg.static_load, "model", "the default");
             let o = run_sweep(tmp.path(), &rig, &cfg);
             let out = tmp.path().join("out");
-            assert_eq!(o.results.len(), 5, "global, 3 maneuvers, the closing baseline");
+            assert_eq!(
+                o.results.len(),
+                5,
+                "global, 3 maneuvers, the closing baseline"
+            );
             let windows = windows_of(&out);
             let inertia = inertia_over_windows(&o.bag_dir, &rig, &o.results, &windows);
             let model = robot_increments(&o.results);
@@ -158,11 +165,9 @@ fn heavy_wings_without_fluid_give_zero_increments_once_their_weight_is_subtracte
                 .expect("records")
                 .into_iter()
                 .collect();
-            let by_file = robofly::analysis::read_samples_by_file(
-                &o.bag_dir,
-                robofly::topics::WRENCH_BATCH,
-            )
-            .expect("samples");
+            let by_file =
+                robofly::analysis::read_samples_by_file(&o.bag_dir, robofly::topics::WRENCH_BATCH)
+                    .expect("samples");
             let none = robofly::sweep::analyse(
                 &plan,
                 &complete,
@@ -176,7 +181,10 @@ fn heavy_wings_without_fluid_give_zero_increments_once_their_weight_is_subtracte
             for (k, r) in o.results.iter().enumerate() {
                 assert_eq!(r.corrections.static_load, "model");
                 assert_eq!(r.corrections.tare_ns, None, "a sweep never tares");
-                assert!(r.corrections.tare_reported, "the rig reports its tare state");
+                assert!(
+                    r.corrections.tare_reported,
+                    "the rig reports its tare state"
+                );
                 assert!(r.excluded.is_none(), "{}: {:?}", r.name, r.excluded);
                 let di: [f64; 6] = std::array::from_fn(|i| inertia[k][i] - inertia[0][i]);
                 eprintln!(
@@ -205,7 +213,12 @@ fn heavy_wings_without_fluid_give_zero_increments_once_their_weight_is_subtracte
                     // momentum tells it up to the 1 ms discretisation of the inertial load
                     // (measured: 9·10⁻⁵ N, 6·10⁻⁵ N·m).
                     let (bound, tol) = if i < 3 { (3e-3, 3e-4) } else { (5e-4, 1.5e-4) };
-                    assert!(model[k][i].abs() < bound, "{} axis {i}: {:e}", r.name, model[k][i]);
+                    assert!(
+                        model[k][i].abs() < bound,
+                        "{} axis {i}: {:e}",
+                        r.name,
+                        model[k][i]
+                    );
                     assert!(
                         (model[k][i] - di[i]).abs() < tol,
                         "{} axis {i}: {:e} against inertia {:e}",
@@ -214,7 +227,8 @@ fn heavy_wings_without_fluid_give_zero_increments_once_their_weight_is_subtracte
                         di[i]
                     );
                     // The static load's part is what separates the two analyses.
-                    let st = r.corrections.static_robot[i] - o.results[0].corrections.static_robot[i];
+                    let st =
+                        r.corrections.static_robot[i] - o.results[0].corrections.static_robot[i];
                     assert!(
                         (left_in[k][i] - model[k][i] - st).abs() < 1e-9,
                         "{} axis {i}",
@@ -273,7 +287,10 @@ fn a_linear_sensor_drift_is_removed_between_baseline_repeats() {
             let a = run_sweep(&tmp.path().join("steady"), &steady, &cfg);
             let b = run_sweep(&tmp.path().join("drifting"), &drifting, &cfg);
             let names: Vec<&str> = b.results.iter().map(|r| r.name.as_str()).collect();
-            assert_eq!(names, ["global", "fz_up@1.00", "global#1", "my_up@1.00", "global#2"]);
+            assert_eq!(
+                names,
+                ["global", "fz_up@1.00", "global#1", "my_up@1.00", "global#2"]
+            );
 
             // The drift the sensor was given, in the results' frame (stroke plane, about the
             // joints' midpoint), per second.
@@ -357,7 +374,10 @@ fn a_linear_sensor_drift_is_removed_between_baseline_repeats() {
                 }
             }
             let report = std::fs::read_to_string(b.out_dir.join("report.md")).expect("report");
-            assert!(report.contains("## Sensor drift between baseline repeats"), "{report}");
+            assert!(
+                report.contains("## Sensor drift between baseline repeats"),
+                "{report}"
+            );
             assert!(report.contains("| 2 | global#1 | global#2 |"), "{report}");
         },
     );

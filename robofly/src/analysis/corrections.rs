@@ -145,7 +145,13 @@ pub fn render_drift_markdown(results: &[ConditionResult]) -> String {
     let open = results
         .iter()
         .filter(|r| r.corrections.note.is_some())
-        .map(|r| format!("`{}`: {}", r.name, r.corrections.note.as_deref().unwrap_or("")))
+        .map(|r| {
+            format!(
+                "`{}`: {}",
+                r.name,
+                r.corrections.note.as_deref().unwrap_or("")
+            )
+        })
         .collect::<Vec<_>>();
     if !open.is_empty() {
         let _ = writeln!(s, "\nNotes: {}", open.join("; "));

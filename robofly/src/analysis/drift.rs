@@ -75,7 +75,13 @@ pub fn linear_drift(points: &[DriftPoint]) -> Vec<DriftCorrection> {
                     last_usable = Some(p);
                 }
                 return DriftCorrection {
-                    drift: if p.usable { rel(&p.mean) } else { interpolate(&brackets, p.t_s).0.map_or([0.0; 6], |d| rel(&d)) },
+                    drift: if p.usable {
+                        rel(&p.mean)
+                    } else {
+                        interpolate(&brackets, p.t_s)
+                            .0
+                            .map_or([0.0; 6], |d| rel(&d))
+                    },
                     block: None,
                     block_drift,
                     open: false,
@@ -96,11 +102,16 @@ pub fn linear_drift(points: &[DriftPoint]) -> Vec<DriftCorrection> {
 /// the last one after it (`open = true`), at the first before it.
 fn interpolate(brackets: &[&DriftPoint], t: f64) -> (Option<[f64; 6]>, bool) {
     let after = brackets.partition_point(|b| b.t_s <= t);
-    match (after.checked_sub(1).map(|i| brackets[i]), brackets.get(after)) {
+    match (
+        after.checked_sub(1).map(|i| brackets[i]),
+        brackets.get(after),
+    ) {
         (Some(a), Some(b)) => {
             let w = (t - a.t_s) / (b.t_s - a.t_s);
             (
-                Some(std::array::from_fn(|i| a.mean[i] + (b.mean[i] - a.mean[i]) * w)),
+                Some(std::array::from_fn(|i| {
+                    a.mean[i] + (b.mean[i] - a.mean[i]) * w
+                })),
                 false,
             )
         }
@@ -111,6 +122,7 @@ fn interpolate(brackets: &[&DriftPoint], t: f64) -> (Option<[f64; 6]>, bool) {
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)] // 6-axis loops over several arrays read clearer with indices
 mod tests {
     use super::*;
 
@@ -137,7 +149,9 @@ mod tests {
             [0.5 * a, 0.0, a, 0.0, b, 0.1 * b]
         };
         let base = [0.3, -0.2, 4.0, 0.01, -0.05, 0.002];
-        let signal = |k: usize| -> [f64; 6] { std::array::from_fn(|i| base[i] + 0.1 * (k * (i + 1)) as f64) };
+        let signal = |k: usize| -> [f64; 6] {
+            std::array::from_fn(|i| base[i] + 0.1 * (k * (i + 1)) as f64)
+        };
         // baseline at 10 s, conditions at 30, 55, 80, repeat at 100, conditions at 120, 140,
         // repeat at 160.
         let layout: [(f64, Option<usize>); 8] = [
@@ -166,14 +180,27 @@ mod tests {
             let want: [f64; 6] = std::array::from_fn(|i| s[i] + zero[i]);
             for i in 0..6 {
                 let got = p.mean[i] - corr.drift[i];
-                assert!((got - want[i]).abs() < 1e-12, "t {t} axis {i}: {got} vs {}", want[i]);
+                assert!(
+                    (got - want[i]).abs() < 1e-12,
+                    "t {t} axis {i}: {got} vs {}",
+                    want[i]
+                );
                 let d = drift(t)[i] - drift(10.0)[i];
                 assert!((corr.drift[i] - d).abs() < 1e-12, "t {t} axis {i}");
             }
         }
         assert_eq!(
             c.iter().map(|c| c.block).collect::<Vec<_>>(),
-            [None, Some(1), Some(1), Some(1), None, Some(2), Some(2), None]
+            [
+                None,
+                Some(1),
+                Some(1),
+                Some(1),
+                None,
+                Some(2),
+                Some(2),
+                None
+            ]
         );
         assert!(c.iter().all(|c| !c.open));
         // Per block: the drift between its two brackets.

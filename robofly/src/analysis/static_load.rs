@@ -301,6 +301,7 @@ pub fn window_static_mean(
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)] // 6-axis loops over several arrays read clearer with indices
 mod tests {
     use super::*;
 
@@ -322,7 +323,14 @@ mod tests {
         let m = model();
         let pose = |k: i64| {
             let x = k as f64 * 1e-3;
-            [0.3 * x, 0.1 * x, 1.5 + 0.2 * x, -0.3 * x, 0.1 * x, 1.5 - 0.2 * x]
+            [
+                0.3 * x,
+                0.1 * x,
+                1.5 + 0.2 * x,
+                -0.3 * x,
+                0.1 * x,
+                1.5 - 0.2 * x,
+            ]
         };
         let samples: Vec<Sample> = (0..20)
             .map(|k| Sample {
@@ -347,16 +355,23 @@ mod tests {
             assert!((got[i] - (want[i] - t[i])).abs() < 1e-12, "axis {i}");
         }
         // The wings pull down on the sensor whatever the pose (acrylic is heavier than oil).
-        let untared = window_static_mean("c", &samples, &joints, (5000, 15_000), &m, None)
-            .expect("mean");
+        let untared =
+            window_static_mean("c", &samples, &joints, (5000, 15_000), &m, None).expect("mean");
         assert!((untared[0] - want[0]).abs() < 1e-12);
         // A sample without its joint state is an error, never skipped.
         let mut holey = joints.clone();
         holey.remove(7);
-        let e = window_static_mean("c", &samples, &holey, (5000, 15_000), &m, None)
-            .expect_err("gap");
+        let e =
+            window_static_mean("c", &samples, &holey, (5000, 15_000), &m, None).expect_err("gap");
         assert!(
-            matches!(e, StaticLoadError::MissingJointStates { missing: 1, samples: 10, .. }),
+            matches!(
+                e,
+                StaticLoadError::MissingJointStates {
+                    missing: 1,
+                    samples: 10,
+                    ..
+                }
+            ),
             "{e}"
         );
     }
@@ -379,11 +394,20 @@ mod tests {
             (Ok(Some((20, p))), true)
         );
         // Reports of another segment do not count; a segment untared throughout.
-        assert_eq!(tare_for_window(&reports[..2], (0, 100), (40, 80)), (Ok(None), true));
+        assert_eq!(
+            tare_for_window(&reports[..2], (0, 100), (40, 80)),
+            (Ok(None), true)
+        );
         // A tare inside the window is a defect.
         let (e, _) = tare_for_window(&reports, (0, 100), (10, 80));
-        assert!(e.expect_err("inside").contains("inside the averaging window"));
-        assert_eq!(parse_pose("1e-3, 2, 3,4,5,6"), Some([1e-3, 2.0, 3.0, 4.0, 5.0, 6.0]));
+        assert!(
+            e.expect_err("inside")
+                .contains("inside the averaging window")
+        );
+        assert_eq!(
+            parse_pose("1e-3, 2, 3,4,5,6"),
+            Some([1e-3, 2.0, 3.0, 4.0, 5.0, 6.0])
+        );
         assert_eq!(parse_pose("none"), None);
         assert_eq!(parse_pose("1,2,3"), None);
     }

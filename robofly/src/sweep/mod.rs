@@ -301,8 +301,7 @@ impl SweepRun {
     pub fn resume(out_dir: &Path) -> anyhow::Result<Self> {
         let plan = SweepPlan::load_run_dir(out_dir)?;
         let bag_dir = out_dir.join(files::BAG);
-        check_records_match(&bag_dir, &plan)?;
-        let (mut bag, done_before) = open_for_resume(&bag_dir)?;
+        let (mut bag, done_before) = open_for_resume(&bag_dir, &plan)?;
         controller::stream::add_recorded_topics(&mut bag, &crate::topics::Topics::default())?;
         let done_before: Vec<usize> = done_before
             .into_iter()
@@ -713,7 +712,10 @@ pub fn analyse(
         let mut defect = None;
         let mut removed = [0.0; 6];
         if let Some(model) = &model {
-            let reports = poses.tares.get(rec.file_index).map_or(&[][..], Vec::as_slice);
+            let reports = poses
+                .tares
+                .get(rec.file_index)
+                .map_or(&[][..], Vec::as_slice);
             let (tare, reported) = sl::tare_for_window(reports, rec.segment_ns, rec.window_ns);
             let tare = tare.unwrap_or_else(|why| {
                 defect = Some(why);
@@ -724,7 +726,10 @@ pub fn analyse(
             if !reported {
                 k.note = Some("the rig reported no tare state: its untared zero assumed".into());
             }
-            let joints = poses.joints.get(rec.file_index).map_or(&[][..], Vec::as_slice);
+            let joints = poses
+                .joints
+                .get(rec.file_index)
+                .map_or(&[][..], Vec::as_slice);
             removed = sl::window_static_mean(
                 &c.name,
                 samples,
@@ -811,7 +816,8 @@ pub fn analyse(
         k.drift_block = d.block;
         k.block_drift_robot = d.block_drift.map(|b| frame.apply(&b).to_array());
         if d.open && plan.cfg.drift_block > 0 {
-            let open = "open drift block: no usable baseline after it, drift held at the last one's";
+            let open =
+                "open drift block: no usable baseline after it, drift held at the last one's";
             k.note = Some(match k.note.take() {
                 Some(n) => format!("{n}; {open}"),
                 None => open.into(),
@@ -866,8 +872,9 @@ fn corrections_header(plan: &SweepPlan, results: &[ConditionResult]) -> Vec<Stri
     lines.push(if plan.cfg.drift_block > 0 {
         format!(
             "sensor drift: the baseline repeated after every {} maneuver conditions ({repeats} \
-             repeats); its drift removed linearly in rig time between repeats (table below)",
-            plan.cfg.drift_block
+             repeat{}); its drift removed linearly in rig time between repeats (table below)",
+            plan.cfg.drift_block,
+            if repeats == 1 { "" } else { "s" }
         )
     } else {
         "sensor drift: not corrected (drift_block = 0: the baseline is measured once)".into()
@@ -878,14 +885,8 @@ fn corrections_header(plan: &SweepPlan, results: &[ConditionResult]) -> Vec<Stri
 /// Refuse to resume a run folder whose recorded conditions are not where the sweep definition
 /// now puts them (a folder written before `drift_block` existed reads as drift_block = 8).
 fn check_records_match(bag_dir: &Path, plan: &SweepPlan) -> anyhow::Result<()> {
-    let Ok(reader) = crate::record::BagReader::open(bag_dir) else {
-        // A bag a kill left without a footer: the repair in open_for_resume deals with it.
-        return Ok(());
-    };
-    let Ok(records) = reader.metadata() else {
-        return Ok(());
-    };
-    for m in records {
+    let reader = crate::record::BagReader::open(bag_dir)?;
+    for m in reader.metadata()? {
         let Some(i) = m
             .name
             .strip_prefix("condition/")
@@ -959,12 +960,13 @@ pub fn complete_conditions(bag_dir: &Path) -> anyhow::Result<BTreeMap<usize, Rec
 
 /// Repair a bag folder a kill left unfinished, open it for appending (a new file), and list
 /// its complete conditions.
-fn open_for_resume(bag_dir: &Path) -> anyhow::Result<(BagWriter, Vec<usize>)> {
+fn open_for_resume(bag_dir: &Path, plan: &SweepPlan) -> anyhow::Result<(BagWriter, Vec<usize>)> {
     let report = crate::record::repair_bag(bag_dir)
         .with_context(|| format!("repairing {}", bag_dir.display()))?;
     if report.changed() {
         progress!("{report}");
     }
+    check_records_match(bag_dir, plan)?;
     let done = complete_conditions(bag_dir)?.into_keys().collect();
     Ok((BagWriter::append(bag_dir)?, done))
 }
@@ -978,4 +980,52 @@ fn wrench_samples(bag_dir: &Path, topic: &str) -> anyhow::Result<RecordedSamples
     let files = complete_conditions(bag_dir)?;
     let by_file = analysis::read_samples_by_file(bag_dir, topic)?;
     Ok((files, by_file))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plan(drift_block: usize) -> SweepPlan {
+        let cfg = SweepConfig {
+            maneuvers: vec!["fz_up".into(), "mz".into()],
+            fractions: vec![1.0],
+            drift_block,
+            ..SweepConfig::default()
+        };
+        SweepPlan::from_parts(cfg, sim_rig::config::RigConfig::default(), "test".into())
+            .expect("plan")
+    }
+
+    #[test]
+    fn the_plan_brackets_its_maneuvers_and_resume_checks_the_layout() {
+        let p = plan(8);
+        let names: Vec<&str> = p.schedule.iter().map(|s| s.name.as_str()).collect();
+        assert_eq!(names, ["global", "fz_up@1.00", "mz@1.00", "global#1"]);
+        assert_eq!(plan(0).schedule.len(), 3);
+        // A bag whose records match the layout resumes; one laid out differently does not.
+        let tmp = tempfile::tempdir().expect("tempdir");
+        let write = |dir: &Path, names: &[&str]| {
+            let mut bag = BagWriter::create(dir).expect("bag");
+            for (i, n) in names.iter().enumerate() {
+                let mut m = BTreeMap::new();
+                m.insert("name".to_string(), n.to_string());
+                bag.write_metadata(&format!("condition/{i:03}"), m)
+                    .expect("record");
+            }
+            bag.finish().expect("finish");
+        };
+        let good = tmp.path().join("good");
+        write(&good, &["global", "fz_up@1.00"]);
+        check_records_match(&good, &p).expect("same layout");
+        let old = tmp.path().join("old");
+        write(&old, &["global", "fz_up@1.00", "mz@1.00"]);
+        check_records_match(&old, &plan(0)).expect("drift_block = 0");
+        // With a block of one, index 2 is the baseline's first repeat.
+        let e = check_records_match(&old, &plan(1)).expect_err("another layout");
+        assert!(
+            format!("{e}").contains("condition/002") && format!("{e}").contains("drift_block"),
+            "{e}"
+        );
+    }
 }

@@ -127,7 +127,10 @@ mod tests {
         let conds = cfg.conditions(RigLimits::default()).expect("conditions");
         assert_eq!(conds.len(), 7);
         let names = |c: &[Condition]| c.iter().map(|c| c.name.clone()).collect::<Vec<_>>();
-        assert_eq!(names(&bracket_with_baselines(conds.clone(), 0)), names(&conds));
+        assert_eq!(
+            names(&bracket_with_baselines(conds.clone(), 0)),
+            names(&conds)
+        );
         let b = bracket_with_baselines(conds.clone(), 4);
         assert_eq!(
             names(&b),

@@ -617,7 +617,11 @@ fn slow_terms_follow_the_absolute_time_across_a_restart() {
     for x in &b {
         let y = at(x.t_s + 1.5);
         for i in 0..6 {
-            assert!((x.wrench[i] - y.wrench[i]).abs() < 1e-9, "t {} axis {i}", x.t_s);
+            assert!(
+                (x.wrench[i] - y.wrench[i]).abs() < 1e-9,
+                "t {} axis {i}",
+                x.t_s
+            );
         }
         assert!((x.temperature_delta_k - y.temperature_delta_k).abs() < 1e-12);
         compared += 1;
