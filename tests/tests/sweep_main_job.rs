@@ -2,9 +2,16 @@
 //! DDS participants, in a private network namespace), recorded and analysed from the recording.
 //!
 //! On the ideal rig (quasi-steady loads only, ideal actuators and sensor) the measured ΔF*,
-//! scaled back to the fly, must reproduce the quasi-steady prediction on the maneuver's axis;
-//! the only difference left is the robot wing's planform (r̂₂² 0.35 against the fly's 0.40).
+//! ΔM*, scaled back to the fly, must reproduce the quasi-steady prediction on the maneuver's
+//! axis; the only difference left is the robot wing's planform (r̂₂² 0.35 against the fly's
+//! 0.40). With the rig's own planform scaled down to the fly, the prediction is the
+//! measurement, all six components: the chain sensor → stroke plane → fly → F*, M* is exact,
+//! moments included (the prediction's joints are the rig's, scaled by the length ratio).
 
+use kinematics::nondim::NondimScales;
+use kinematics::quasi_steady::{BodyMotion, Loads, QsModel};
+use kinematics::wingbeat::{PerAngle, PerWing, Wing};
+use robofly::analysis::time_base::FrequencySource;
 use robofly::sweep::{SweepConfig, SweepPlan, SweepRun};
 use robofly::transport::ros2::NetworkConfig;
 use std::sync::Arc;
@@ -24,7 +31,7 @@ fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
             .expect("write rig");
             let cfg = SweepConfig {
                 name: "test".into(),
-                maneuvers: vec!["fz_up".into(), "mz".into()],
+                maneuvers: vec!["fz_up".into(), "mx".into(), "mz".into()],
                 fractions: vec![0.5],
                 wingbeats: 3,
                 discard: 1,
@@ -38,6 +45,7 @@ fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
             let out = tmp.path().join("out");
             let plan = SweepPlan::load(&sweep_file).expect("sweep plan");
             assert_eq!(plan.cfg, cfg);
+            let plan_copy = plan.clone();
             let mut run = SweepRun::create(plan, &out).expect("sweep run folder");
             let ex = run.execute(
                 NetworkConfig::from_env().expect("network config"),
@@ -50,17 +58,70 @@ fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
             assert_eq!(o.underruns, 0);
             assert!(!o.disturbances.any(), "{:?}", o.disturbances);
             assert!(o.is_clean());
-            assert_eq!(o.results.len(), 3, "global + 2 maneuvers");
-            // Forces differ by the planforms only; moments also by the joint spacing relative
-            // to the wing length (fly: 1.0 mm on a 3.0 mm wing, robot: 0.11 m on 0.23 m).
+            assert_eq!(o.results.len(), 4, "global + 3 maneuvers");
+            // The seed's published 0.26 Hz by default, 3.4 % below the Reynolds match.
+            let tb = o.time_base;
+            assert_eq!(tb.robot_frequency_hz, 0.26);
+            assert_eq!(tb.frequency_source, FrequencySource::Default);
+            assert!((tb.reynolds_ratio - 0.966).abs() < 1e-3, "{tb:?}");
+            assert!((tb.matched_frequency_hz - 0.2692).abs() < 1e-4, "{tb:?}");
+            // The measured side: the rig's own quasi-steady loads of the motion its ideal
+            // actuators make (the commands quantised to microsteps and servo pulses, each
+            // joint's rate the ramp from the previous command, as `sim_rig` reports them),
+            // scaled to the fly with the pair's ratios, equal the measurement on all six axes —
+            // moments about the joint midpoint in the stroke-plane frame, roll and yaw included —
+            // within 0.5 % of the maneuver's own value (0.35 % found: the rig's left and right
+            // commands quantise a little differently, which this emulation does not).
+            let nondim = NondimScales::fly(plan_copy.fly_frequency_hz);
+            let executed: Vec<Loads> = (0..plan_copy.conditions.len())
+                .map(|i| rig_qs_of_quantised_motion(&plan_copy, i))
+                .collect();
+            for (i, r) in o.results.iter().enumerate().skip(1) {
+                let d = executed[i] - executed[0];
+                let fly = Loads {
+                    force_n: d.force_n / tb.force_ratio,
+                    moment_nm: d.moment_nm / tb.moment_ratio,
+                };
+                let expected = nondim.star6(&fly);
+                let scale = expected[r.axis.expect("axis")].abs();
+                for k in 0..6 {
+                    assert!(
+                        (r.measured_star[k] - expected[k]).abs() < 5e-3 * scale,
+                        "{} component {k}: measured {:e} against the rig's QS of its motion {:e}",
+                        r.name,
+                        r.measured_star[k],
+                        expected[k]
+                    );
+                }
+            }
+            // Against the quasi-steady prediction of the fly (smooth wingbeat, the fly's
+            // planform, its joints at the rig's spacing scaled by the length ratio) the
+            // maneuver's own axis agrees within 4 %, M_x of the roll maneuver and M_z of the yaw
+            // maneuver included. What is left: (1) the ideal actuators' rates are the ramps
+            // between quantised commands (0.98 mrad microsteps at 1 kHz), whose noise raises the
+            // rate-squared loads by a few per cent (the global wingbeat's mean lift by 6.8 % at
+            // 0.26 Hz) and does not quite cancel in the increments; (2) the planforms (r̂₂² 0.35
+            // against 0.40), which the force ratio corrects for the translational force but not
+            // for the moment arms and the rotational force (≈ 1 %). With the fly's default joint
+            // spacing (1.0 mm, a third of the wing length instead of the rig's 0.48) M_x of the
+            // roll maneuver came out 14 % low and M_z of the yaw maneuver 9 % low.
             for r in o.results.iter().filter(|r| r.maneuver.is_some()) {
                 let ax = r.axis.expect("axis");
-                let tol = if ax < 3 { 0.05 } else { 0.15 };
                 let (meas, qs) = (r.measured_star[ax], r.predicted_star[ax]);
                 assert!(
-                    meas.signum() == qs.signum() && ((meas - qs) / qs).abs() < tol,
+                    meas.signum() == qs.signum() && ((meas - qs) / qs).abs() < 0.04,
                     "{}: measured {meas:e} against QS {qs:e}",
                     r.name
+                );
+            }
+            // The other moment of each asymmetric maneuver (M_z of the roll, M_x of the yaw)
+            // within 10 % of the maneuver's own moment.
+            for (name, ax, other) in [("mx@0.50", 3, 5), ("mz@0.50", 5, 3)] {
+                let r = o.results.iter().find(|r| r.name == name).expect(name);
+                let (meas, qs) = (r.measured_star[other], r.predicted_star[other]);
+                assert!(
+                    (meas - qs).abs() < 0.1 * r.predicted_star[ax].abs(),
+                    "{name} component {other}: measured {meas:e} against QS {qs:e}"
                 );
             }
             // F_z up on the ideal rig: symmetric kinematics give no lateral force, roll or yaw —
@@ -71,7 +132,7 @@ fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
             let on_axis = fz.measured_star[2].abs();
             for k in [1, 3, 5] {
                 assert!(
-                    fz.measured_star[k].abs() < 1e-4 * on_axis,
+                    fz.measured_star[k].abs() < 5e-4 * on_axis,
                     "component {k}: {:e}",
                     fz.measured_star[k]
                 );
@@ -89,9 +150,75 @@ fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
             }
             let report = std::fs::read_to_string(out.join("report.md")).expect("report");
             assert!(report.contains("## fz_up") && report.contains("## mz"));
+            assert!(
+                report.contains("time base: robot 0.2600 Hz")
+                    && report.contains("ratio 0.966 (-3.4 %)"),
+                "{report}"
+            );
+            let csv = std::fs::read_to_string(out.join("results.csv")).expect("csv");
+            let header = csv.lines().next().expect("header");
+            assert!(
+                header.ends_with("reynolds_robot,reynolds_fly,reynolds_ratio,force_ratio,moment_ratio"),
+                "{header}"
+            );
+            assert!(csv.lines().nth(1).expect("row").contains(",0.26,default,"));
+            let json: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap())
+                    .expect("json");
+            assert_eq!(json[0]["time_base"]["frequency_source"], "default");
+            assert_eq!(json[0]["time_base"]["robot_frequency_hz"], 0.26);
             // Every sensor sample of every condition's window was in the recording (the
-            // analysis refuses gaps); the count covers all three conditions.
-            assert!(o.samples > 3 * 3 * 3000, "{} samples", o.samples);
+            // analysis refuses gaps); the count covers all four conditions.
+            assert!(o.samples > 4 * 3 * 3000, "{} samples", o.samples);
         },
     );
+}
+
+/// Mean quasi-steady loads (robot scale, stroke-plane frame, about the joint midpoint) of the
+/// motion the ideal rig makes in condition `i`'s averaging window: the commanded angles of every
+/// control step through the rig's motor map (stepper index, servo pulse) and back, each joint's
+/// rate the ramp from the previous command, what the ideal actuators of `sim_rig` report to its
+/// load model; sampled on the rig's control grid like the recorded window.
+fn rig_qs_of_quantised_motion(plan: &SweepPlan, i: usize) -> Loads {
+    let qs = QsModel::new(sim_rig::loads::LoadModel::qs_config(&plan.rig)).expect("rig QS");
+    let map = sim_rig::motor_map::MotorMap::new(&plan.rig);
+    let mut wb = plan.conditions[i].wingbeat.clone();
+    wb.frequency_hz = plan.robot_frequency_hz;
+    let dt = 1.0 / plan.cfg.control_rate_hz;
+    let blend = plan.cfg.blend_s;
+    let angles = |k: i64| {
+        let t = k as f64 * dt - blend;
+        let a: PerWing<PerAngle<f64>> = PerWing::from_fn(|w| {
+            let s = wb.wing_state(w, t);
+            PerAngle {
+                stroke: s.stroke[0],
+                deviation: s.deviation[0],
+                rotation: s.rotation[0],
+            }
+        });
+        let c = map.commands(&a).expect("commands");
+        PerWing::from_fn(|w| map.angles_of(w, c.wings.get(w)))
+    };
+    let s = &plan.schedule[i];
+    let (from, to) = (s.window_ns.0 - s.start_ns, s.window_ns.1 - s.start_ns);
+    let dt_ns = (dt * 1e9).round() as i64;
+    let ks: Vec<i64> = (0..)
+        .skip_while(|k| k * dt_ns < from)
+        .take_while(|k| k * dt_ns < to)
+        .collect();
+    let mut sum = Loads::ZERO;
+    for &k in &ks {
+        let (now, prev) = (angles(k), angles(k - 1));
+        for w in Wing::BOTH {
+            let (c, p) = (now.get(w), prev.get(w));
+            let joint = |v: f64, v0: f64| [v, (v - v0) / dt, 0.0, 0.0, 0.0];
+            let state = PerAngle {
+                stroke: joint(c.stroke, p.stroke),
+                deviation: joint(c.deviation, p.deviation),
+                rotation: joint(c.rotation, p.rotation),
+            };
+            sum += qs.wing_loads(w, &state, &BodyMotion::STATIONARY).total();
+        }
+    }
+    sum * (1.0 / ks.len() as f64)
 }

@@ -292,6 +292,70 @@ mod tests {
         assert_eq!(e.parameter(), "robot.fluid.density_kg_m3");
     }
 
+    /// Like with like: the prediction's fly given the rig's own planform (scaled down) is the
+    /// rig's quasi-steady model scaled by the pair, all six components of a roll and a yaw
+    /// maneuver to 1e-9 — moments included, because its joints are the rig's scaled by the length
+    /// ratio. With the fly's default joints (1.0 mm apart) M_x and M_z differ.
+    #[test]
+    fn prediction_is_the_rig_scaled_down() {
+        use kinematics::fit::periodic_closure;
+        use kinematics::maneuver::{
+            GenerateOptions, Maneuver, ManeuverModel, ManeuverRequest, Strength,
+        };
+        use kinematics::quasi_steady::{BodyMotion, Loads, QsModel};
+        let rig = RigConfig::ideal_quasi_steady();
+        let pair = rig_pair(&rig, 189.0, 0.26).unwrap();
+        let model = ManeuverModel::seed_default();
+        let global = periodic_closure(&model.global).unwrap();
+        let robot = QsModel::new(sim_rig::loads::LoadModel::qs_config(&rig)).unwrap();
+        let mut fly_cfg = fly_prediction_config(&rig, &pair);
+        fly_cfg.planform = rig
+            .wing
+            .planform
+            .clone()
+            .scaled_to_length(rig.wing.planform.length_m / pair.length_ratio());
+        let default_joints = QsConfig {
+            planform: fly_cfg.planform.clone(),
+            ..QsConfig::fly_horizontal_stroke_plane()
+        };
+        let fly = QsModel::new(fly_cfg).unwrap();
+        let fly_default_joints = QsModel::new(default_joints).unwrap();
+        let mean = |m: &QsModel, wb: &kinematics::wingbeat::Wingbeat, f: f64| {
+            let mut wb = wb.clone();
+            wb.frequency_hz = f;
+            m.wingbeat_average(&wb, 500, &BodyMotion::STATIONARY).total()
+        };
+        let increment = |m: &QsModel, wb: &kinematics::wingbeat::Wingbeat, f: f64| {
+            mean(m, wb, f) - mean(m, &global, f)
+        };
+        for maneuver in [Maneuver::Mx, Maneuver::Mz] {
+            let req = ManeuverRequest::single(maneuver, Strength::FractionOfMax(0.5));
+            let wb = model
+                .generate(&req, &GenerateOptions::default())
+                .unwrap()
+                .wingbeat;
+            let r = increment(&robot, &wb, 0.26);
+            let scaled = Loads {
+                force_n: r.force_n / pair.force_ratio(),
+                moment_nm: r.moment_nm / pair.moment_ratio(),
+            };
+            // The pair's force ratio carries r̂₂²_robot/r̂₂²_fly; this fly has the robot's.
+            let k = pair.robot.r2_sq / pair.fly.r2_sq;
+            let f = increment(&fly, &wb, 189.0) * (1.0 / k);
+            let (a, b) = (scaled.to_array(), f.to_array());
+            let big = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let moment = b[3..].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for i in 0..6 {
+                let tol = 1e-9 * if i < 3 { big } else { moment };
+                assert!((a[i] - b[i]).abs() < tol, "{maneuver} {i}: {} vs {}", a[i], b[i]);
+            }
+            let d = increment(&fly_default_joints, &wb, 189.0) * (1.0 / k);
+            let axis = if maneuver == Maneuver::Mx { 3 } else { 5 };
+            let off = (d.to_array()[axis] / a[axis] - 1.0).abs();
+            assert!(off > 0.05, "{maneuver}: default joints off by only {off}");
+        }
+    }
+
     /// The prediction's joints sit at the rig's spacing scaled by the length ratio.
     #[test]
     fn prediction_joints_are_the_rigs_scaled() {
