@@ -471,6 +471,51 @@ mod tests {
         );
     }
 
+    /// A run folder whose conditions were recorded at another robot frequency (e.g. at the
+    /// match, before 0.26 Hz became the default) is not resumed at the new one.
+    #[test]
+    fn resume_refuses_another_robot_frequency() {
+        use crate::record::BagWriter;
+        use crate::sweep::SweepRun;
+        let dir = tempfile::tempdir().unwrap();
+        let rig = sim_rig::config::RigConfig::ideal_quasi_steady();
+        std::fs::write(dir.path().join("rig.toml"), rig.to_toml_string().unwrap()).unwrap();
+        let cfg = SweepConfig {
+            maneuvers: vec!["fz_up".into()],
+            fractions: vec![0.5],
+            rig: "rig.toml".into(),
+            ..SweepConfig::default()
+        };
+        std::fs::write(dir.path().join("sweep.toml"), toml::to_string(&cfg).unwrap()).unwrap();
+        let mut bag = BagWriter::create(dir.path().join("bag")).unwrap();
+        let mut meta = std::collections::BTreeMap::new();
+        for (k, v) in [
+            ("name", "global"),
+            ("average_from_ns", "1"),
+            ("average_to_ns", "2"),
+            ("robot_frequency_hz", "0.2691825807189542"),
+        ] {
+            meta.insert(k.to_string(), v.to_string());
+        }
+        bag.write_metadata("condition/000", meta).unwrap();
+        bag.finish().unwrap();
+        let e = format!("{:#}", SweepRun::resume(dir.path()).err().expect("refused"));
+        assert!(
+            e.contains("condition/000 ran at 0.2691825807189542 Hz")
+                && e.contains("gives 0.26 Hz")
+                && e.contains("robot_frequency_hz = 0.2691825807189542"),
+            "{e}"
+        );
+        // At the recorded frequency the folder resumes.
+        let cfg = SweepConfig {
+            robot_frequency_hz: Some(0.2691825807189542),
+            ..cfg
+        };
+        std::fs::write(dir.path().join("sweep.toml"), toml::to_string(&cfg).unwrap()).unwrap();
+        let run = SweepRun::resume(dir.path()).expect("resumes");
+        assert_eq!(run.pending(), vec![1]);
+    }
+
     /// 0.26 Hz unless the sweep says otherwise; "matched" is one key away; bad or conflicting
     /// keys are refused naming them.
     #[test]
