@@ -7,6 +7,8 @@
 //! * [`ScalingPair`] — fly and robot: the Reynolds-matched robot frequency, an explicit operating
 //!   frequency with its [`ReynoldsMismatch`], the ratios of force, moment, time, velocity and
 //!   power, and conversion of wingbeats (time base) and of load series both ways.
+//! * [`Scale::from_planform`] — one side from a wing planform and a fluid (a rig file's
+//!   `[wing]` and `[fluid]`), lengths and r̂₂² about the joint.
 //!
 //! The seed's §3.2 formulas are reproduced as printed
 //! ([`ScalingPair::seed_printed_frequency_hz`] = 0.206 Hz,
