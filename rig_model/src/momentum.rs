@@ -244,7 +244,11 @@ mod tests {
         // rate ω: every element moves with r·ω along the normal; no fluid → plate only.
         let cfg = HardwareConfig::default();
         let m = WingMomentum::new(&cfg).unwrap();
-        let el = cfg.wing.planform.blade_elements(cfg.wing.n_elements).unwrap();
+        let el = cfg
+            .wing
+            .planform
+            .blade_elements(cfg.wing.n_elements)
+            .unwrap();
         let (rho, rho_p, t) = (
             cfg.fluid.density_kg_m3,
             cfg.wing.density_kg_m3,
@@ -282,7 +286,10 @@ mod tests {
         let p = m.of_joints(&q, &v);
         assert!(p.linear.norm() > 0.0);
         for k in [1, 3, 5] {
-            assert!(p.to_array()[k].abs() < 1e-15 * p.linear.norm().max(1.0), "{p:?}");
+            assert!(
+                p.to_array()[k].abs() < 1e-15 * p.linear.norm().max(1.0),
+                "{p:?}"
+            );
         }
     }
 }

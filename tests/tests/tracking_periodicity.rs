@@ -35,10 +35,10 @@ fn default_rig() -> RigConfig {
     let file = dir.join("robofly.toml");
     let text = std::fs::read_to_string(&file).expect("rig file");
     let mut rig = RigConfig::from_toml_str(&text, &file.display().to_string()).expect("rig");
-    for (wing, name) in kinematics::wingbeat::Wing::BOTH
-        .into_iter()
-        .zip(["servo_calibration_left.toml", "servo_calibration_right.toml"])
-    {
+    for (wing, name) in kinematics::wingbeat::Wing::BOTH.into_iter().zip([
+        "servo_calibration_left.toml",
+        "servo_calibration_right.toml",
+    ]) {
         let p = dir.join(name);
         let t = std::fs::read_to_string(&p).expect("calibration");
         rig.load_calibration(wing, &t, &p.display().to_string())
@@ -93,7 +93,12 @@ fn tracking_error_and_residual_momentum_on_the_default_rig_and_with_lost_steps()
             assert!(report.contains("## Tracking and periodicity"));
             let csv = std::fs::read_to_string(tmp.path().join("clean/results.csv")).expect("csv");
             let header: Vec<&str> = csv.lines().next().expect("header").split(',').collect();
-            for c in ["tracking_rms_deg", "tracking_peak_deg", "resid_Fz", "period_angle_deg"] {
+            for c in [
+                "tracking_rms_deg",
+                "tracking_peak_deg",
+                "resid_Fz",
+                "period_angle_deg",
+            ] {
                 assert!(header.contains(&c), "{c} missing from {header:?}");
             }
             for line in csv.lines().skip(1) {
@@ -110,7 +115,11 @@ fn tracking_error_and_residual_momentum_on_the_default_rig_and_with_lost_steps()
                 let [s_pk, d_pk, e_pk] = t.peak_per_angle_deg();
                 let all = [s_rms, d_rms, e_rms, s_pk, d_pk, e_pk];
                 assert!(all.iter().all(|v| v.is_finite() && *v > 0.0), "{all:?}");
-                assert!(s_rms < 0.3 && s_pk < 0.6, "{}: stroke {s_rms}° RMS, {s_pk}° peak", r.name);
+                assert!(
+                    s_rms < 0.3 && s_pk < 0.6,
+                    "{}: stroke {s_rms}° RMS, {s_pk}° peak",
+                    r.name
+                );
                 assert!(d_pk < 3.0, "{}: deviation peak {d_pk}°", r.name);
                 assert!(
                     (3.0..5.5).contains(&e_rms) && (8.0..12.0).contains(&e_pk),
@@ -121,7 +130,11 @@ fn tracking_error_and_residual_momentum_on_the_default_rig_and_with_lost_steps()
                 // commands (microsteps; pulses through each wing's own calibration table).
                 for j in 0..3 {
                     let (l, rr) = (t.rms_deg[j], t.rms_deg[j + 3]);
-                    assert!((l - rr).abs() < 1e-3 * l, "{}: joint {j}: {l} vs {rr}", r.name);
+                    assert!(
+                        (l - rr).abs() < 1e-3 * l,
+                        "{}: joint {j}: {l} vs {rr}",
+                        r.name
+                    );
                 }
                 // Over whole wingbeats the executed motion nearly repeats: what is left comes
                 // from the servos' 50 Hz frames, which do not divide the wingbeat period.
@@ -138,7 +151,10 @@ fn tracking_error_and_residual_momentum_on_the_default_rig_and_with_lost_steps()
             let inc = fz.robot_mean[ax] - base.robot_mean[ax];
             let bias = rate(fz)[ax] - rate(base)[ax];
             assert!(inc.abs() > 0.1, "increment {inc} N");
-            assert!((bias / inc).abs() < 5e-4, "bias {bias} N on an increment of {inc} N");
+            assert!(
+                (bias / inc).abs() < 5e-4,
+                "bias {bias} N on an increment of {inc} N"
+            );
 
             // Lost steps inside the window: the right stroke carries the offset from the fault
             // on, the left wing is untouched, and the window no longer closes.
@@ -172,7 +188,11 @@ fn tracking_error_and_residual_momentum_on_the_default_rig_and_with_lost_steps()
                 // to rounding on the clean rig, are left over in the faulted window.
                 for k in [1, 3, 5] {
                     let (a, b) = (rate(c)[k].abs(), rate(f)[k].abs());
-                    assert!(b > 100.0 * a && b > 1e-7, "{}: component {k}: {a} → {b}", f.name);
+                    assert!(
+                        b > 100.0 * a && b > 1e-7,
+                        "{}: component {k}: {a} → {b}",
+                        f.name
+                    );
                 }
                 assert!(norm(&rate(f)[..3]) > norm(&rate(c)[..3]), "{}", f.name);
             }

@@ -429,13 +429,26 @@ mod tests {
         assert_eq!(t.peak_max_deg, 0.5f64.to_degrees());
         // Per angle: the larger of the two wings (rotation: the right wing's 0.5 rad).
         assert_eq!(t.rms_per_angle_deg()[2], t.rms_deg[5]);
-        assert_eq!(t.peak_per_angle_deg(), [0.125, 0.0625, 0.5].map(f64::to_degrees));
+        assert_eq!(
+            t.peak_per_angle_deg(),
+            [0.125, 0.0625, 0.5].map(f64::to_degrees)
+        );
         // The window's end state is the one at `to` (within a step), its start the first in it.
         let p = t.periodicity.expect("periodicity");
         assert_eq!((p.t_start_ns, p.t_end_ns), (100_000_000, 900_000_000));
         assert!((p.angle_change_deg[0] - (800.0f64 / 256.0).to_degrees()).abs() < 1e-12);
         // A window with no joint state is an error, not a zero.
-        assert!(track("c", &rec, 2_000_000_000, 3_000_000_000, 1_000_000, &momentum()).is_err());
+        assert!(
+            track(
+                "c",
+                &rec,
+                2_000_000_000,
+                3_000_000_000,
+                1_000_000,
+                &momentum()
+            )
+            .is_err()
+        );
     }
 
     #[test]
@@ -467,7 +480,11 @@ mod tests {
         let t = track("c", &rec, 0, 1_000_000_000, 1_000_000, &momentum()).expect("track");
         let want = (a / 2f64.sqrt()).to_degrees();
         for j in 0..JOINTS {
-            assert!((t.rms_deg[j] - want).abs() < 1e-9 * want, "{}", t.rms_deg[j]);
+            assert!(
+                (t.rms_deg[j] - want).abs() < 1e-9 * want,
+                "{}",
+                t.rms_deg[j]
+            );
             assert!((t.peak_deg[j] - a.to_degrees()).abs() < 1e-9 * want);
             assert!(t.mean_deg[j].abs() < 1e-9 * want);
         }
@@ -536,10 +553,7 @@ mod tests {
         let m = momentum();
         let states = wingbeat_states(0.25, 1_000_000_000, 8001);
         let rec = RecordedJoints {
-            setpoints: states
-                .iter()
-                .map(|s| (s.t_ns, sp(s.position)))
-                .collect(),
+            setpoints: states.iter().map(|s| (s.t_ns, sp(s.position))).collect(),
             states: states.clone(),
         };
         let t = track("c", &rec, 1_000_000_000, 9_000_000_000, 1_000_000, &m).expect("track");
@@ -605,11 +619,20 @@ mod tests {
             .sum();
         let want = 2.0 * per_wing / 4.0;
         let r = p.momentum_rate;
-        assert!((r[0].abs() - want).abs() < 1e-12 * want, "{r:?} against {want}");
-        assert!(r[1].abs() < 1e-12 * want && r[2].abs() < 1e-12 * want, "{r:?}");
+        assert!(
+            (r[0].abs() - want).abs() < 1e-12 * want,
+            "{r:?} against {want}"
+        );
+        assert!(
+            r[1].abs() < 1e-12 * want && r[2].abs() < 1e-12 * want,
+            "{r:?}"
+        );
         // No roll or yaw from mirror-image motion (the chordwise offsets of the plate's mass
         // and of the fluid's mid-chord, vertical when broadside, do give a pitch term).
-        assert!(r[3].abs() < 1e-12 * want && r[5].abs() < 1e-12 * want, "{r:?}");
+        assert!(
+            r[3].abs() < 1e-12 * want && r[5].abs() < 1e-12 * want,
+            "{r:?}"
+        );
         assert_eq!(p.rate_change_deg_s[0], delta.to_degrees());
         assert_eq!(p.angle_change_deg, [0.0; JOINTS]);
     }
