@@ -420,8 +420,8 @@ mod tests {
         };
         let t = track("c", &rec, 100_000_000, 900_000_000, 1_000_000, &momentum()).expect("track");
         assert_eq!((t.samples, t.missing), (800, 0));
-        for j in 0..JOINTS {
-            let d = offsets[j].to_degrees();
+        for (j, o) in offsets.iter().enumerate() {
+            let d = o.to_degrees();
             assert_eq!(t.peak_deg[j], d.abs(), "peak {j}");
             assert!((t.rms_deg[j] - d.abs()).abs() <= 1e-12 * d.abs(), "rms {j}");
             assert!((t.mean_deg[j] - d).abs() <= 1e-12 * d.abs(), "mean {j}");
