@@ -8,8 +8,11 @@
 //! periodic wingbeats; gravity and buoyancy of the wings largely cancel in the difference
 //! (what is left of them is part of the measurement, as on the real rig). The difference is
 //! converted to the fly with the quasi-steady force and moment ratios at the run's *actual*
-//! robot frequency ([`scaling::ScalingPair::force_ratio_at`]) and made non-dimensional as the
-//! seed's §9.1 does ([`kinematics::nondim`]).
+//! robot frequency ([`scaling::ScalingPair::force_ratio_at`]; the pair from the rig's own wing
+//! and fluid, [`time_base`]) and made non-dimensional as the seed's §9.1 does
+//! ([`kinematics::nondim`]).
+
+pub mod time_base;
 
 pub mod tracking;
 
@@ -242,6 +245,8 @@ pub struct ConditionResult {
     pub axis: Option<usize>,
     /// Fraction of the maneuver's maximum requested.
     pub fraction: f64,
+    /// The variant (`full`, `stroke_only`, `deviation_only`, `rotation_only`).
+    pub variant: String,
     /// Target F*/M* on the axis after rig-limit reduction (seed units, §9.1).
     pub target: f64,
     /// Scale applied to the deviation by the rig-limit check (1 = as requested).
@@ -257,6 +262,9 @@ pub struct ConditionResult {
     /// Why the measurement is excluded (its window, or the baseline's, has defective samples);
     /// `measured_star` is then NaN.
     pub excluded: Option<String>,
+    /// The run's time base (robot frequency, Reynolds mismatch, ratios used), the same for
+    /// every condition of a sweep.
+    pub time_base: Option<time_base::TimeBase>,
     /// Tracking error and periodicity of the executed motion over the window
     /// ([`tracking`]); `None` without recorded joint states.
     pub tracking: Option<tracking::Tracking>,
@@ -271,6 +279,8 @@ pub struct ConditionInput {
     pub maneuver: Option<Maneuver>,
     /// Fraction of the maximum requested.
     pub fraction: f64,
+    /// The variant.
+    pub variant: String,
     /// Target on the axis after limit scaling (seed units).
     pub target: f64,
     /// Applied deviation scale.
@@ -316,6 +326,7 @@ pub fn analyse(
                 maneuver: c.maneuver.map(|m| m.name().to_string()),
                 axis: c.maneuver.map(|m| axis_index(m.axis())),
                 fraction: c.fraction,
+                variant: c.variant.clone(),
                 target: c.target,
                 applied_scale: c.applied_scale,
                 robot_mean: robot.to_array(),
@@ -327,6 +338,7 @@ pub fn analyse(
                 predicted_star: scales.star6(&(c.predicted_fly - base_pred)),
                 window: c.window,
                 excluded,
+                time_base: None,
                 tracking: None,
             }
         })
@@ -358,9 +370,9 @@ pub fn render_markdown(results: &[ConditionResult], header: &[String]) -> String
         let _ = writeln!(s, "## {name}\n");
         let _ = writeln!(
             s,
-            "| × max | scale | target | axis meas | axis QS | meas/target | QS/target | off-axis meas (Fx Fy Fz Mx My Mz) |"
+            "| × max | variant | scale | target | axis meas | axis QS | meas/target | QS/target | off-axis meas (Fx Fy Fz Mx My Mz) |"
         );
-        let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---|");
+        let _ = writeln!(s, "|---:|---|---:|---:|---:|---:|---:|---:|---|");
         for r in rows {
             let Some(ax) = r.axis else { continue };
             let off: Vec<String> = (0..6)
@@ -375,25 +387,27 @@ pub fn render_markdown(results: &[ConditionResult], header: &[String]) -> String
             if let Some(why) = &r.excluded {
                 let _ = writeln!(
                     s,
-                    "| {:.2} | {:.3} | {:.3e} | excluded | {:.3e} | – | {:.2} | excluded: {why} |",
+                    "| {:.2} | {} | {:.3} | {:.3e} | excluded | {:.3e} | – | {} | excluded: {why} |",
                     r.fraction,
+                    r.variant,
                     r.applied_scale,
                     r.target,
                     r.predicted_star[ax],
-                    r.predicted_star[ax] / r.target,
+                    ratio(r.predicted_star[ax], r.target),
                 );
                 continue;
             }
             let _ = writeln!(
                 s,
-                "| {:.2} | {:.3} | {:.3e} | {:.3e} | {:.3e} | {:.2} | {:.2} | {} |",
+                "| {:.2} | {} | {:.3} | {:.3e} | {:.3e} | {:.3e} | {} | {} | {} |",
                 r.fraction,
+                r.variant,
                 r.applied_scale,
                 r.target,
                 r.measured_star[ax],
                 r.predicted_star[ax],
-                r.measured_star[ax] / r.target,
-                r.predicted_star[ax] / r.target,
+                ratio(r.measured_star[ax], r.target),
+                ratio(r.predicted_star[ax], r.target),
                 off.join(" ")
             );
         }
@@ -403,9 +417,19 @@ pub fn render_markdown(results: &[ConditionResult], header: &[String]) -> String
     s
 }
 
+/// `a / b` to two decimals, or `–` at a zero target (the 0 × max step), where the ratio has
+/// no meaning.
+fn ratio(a: f64, b: f64) -> String {
+    if b == 0.0 || !(a / b).is_finite() {
+        "–".into()
+    } else {
+        format!("{:.2}", a / b)
+    }
+}
+
 /// The results as CSV, one row per condition.
 pub fn render_csv(results: &[ConditionResult]) -> String {
-    let mut s = String::from("condition,maneuver,fraction,applied_scale,target");
+    let mut s = String::from("condition,maneuver,fraction,variant,applied_scale,target");
     for p in ["robot", "meas", "qs"] {
         for a in AXES {
             let _ = write!(s, ",{p}_{a}");
@@ -413,14 +437,17 @@ pub fn render_csv(results: &[ConditionResult]) -> String {
     }
     s.push_str(",samples,sensor_saturated,actuator_limited,held,excluded");
     s.push_str(tracking::CSV_HEADER);
+    s.push(',');
+    s.push_str(time_base::TimeBase::CSV_HEADER);
     s.push('\n');
     for r in results {
         let _ = write!(
             s,
-            "{},{},{},{},{:e}",
+            "{},{},{},{},{},{:e}",
             r.name,
             r.maneuver.as_deref().unwrap_or(""),
             r.fraction,
+            r.variant,
             r.applied_scale,
             r.target
         );
@@ -433,9 +460,9 @@ pub fn render_csv(results: &[ConditionResult]) -> String {
             let _ = write!(s, ",{v:e}");
         }
         let w = &r.window;
-        let _ = writeln!(
+        let _ = write!(
             s,
-            ",{},{},{},{},{}{}",
+            ",{},{},{},{},{}{},",
             w.samples,
             w.sensor_saturated,
             w.actuator_limited,
@@ -443,6 +470,8 @@ pub fn render_csv(results: &[ConditionResult]) -> String {
             r.excluded.as_deref().unwrap_or("").replace(',', ";"),
             tracking::csv_fields(r.tracking.as_ref())
         );
+        let tb = r.time_base.as_ref().map(time_base::TimeBase::csv_fields);
+        let _ = writeln!(s, "{}", tb.unwrap_or_else(|| ",".repeat(7)));
     }
     s
 }
@@ -616,6 +645,7 @@ mod tests {
             name: name.into(),
             maneuver: m,
             fraction: 0.5,
+            variant: "full".into(),
             target: -1e-4,
             applied_scale: 1.0,
             window: Window {

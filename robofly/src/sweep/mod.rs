@@ -10,6 +10,7 @@
 //! and report of every complete condition — also after an error or a signal).
 
 pub mod config;
+pub mod decompose;
 pub mod schedule;
 
 pub use config::{Condition, LIMIT_MARGIN_DEG, SweepConfig, describe_maneuver};
@@ -23,10 +24,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::Context as _;
 use kinematics::maneuver::RigLimits;
 use kinematics::nondim::NondimScales;
-use kinematics::quasi_steady::{BodyMotion, QsConfig, QsModel};
+use kinematics::quasi_steady::{BodyMotion, QsModel};
 use kinematics::wingbeat::Wing;
-use scaling::{Reynolds, Scale, ScalingPair};
+use scaling::ScalingPair;
 
+use crate::analysis::time_base::{self, TimeBase};
 use crate::analysis::{self, ConditionInput, ConditionResult, SensorToStroke};
 use crate::controller::{
     self, Controller, RigMotorMap, SafetyLimits, Segment, SegmentTrajectory, StreamConfig,
@@ -54,8 +56,11 @@ pub struct SweepPlan {
     pub fly_frequency_hz: f64,
     /// Robot wingbeat frequency (Hz).
     pub robot_frequency_hz: f64,
-    /// Fly ↔ robot scaling at the robot frequency.
+    /// Fly ↔ robot scaling at the robot frequency: the rig's wing and fluid against the fly of
+    /// the prediction.
     pub pair: ScalingPair,
+    /// The robot frequency's source, the Reynolds mismatch and the ratios (reported).
+    pub time_base: TimeBase,
 }
 
 /// File names of a run folder.
@@ -66,6 +71,8 @@ pub mod files {
     pub const RIG: &str = "rig.toml";
     /// The rosbag2 folder.
     pub const BAG: &str = "bag";
+    /// The truth-term decomposition (built-in simulated rig only).
+    pub const DECOMPOSITION_CSV: &str = "decomposition.csv";
 }
 
 impl SweepPlan {
@@ -128,15 +135,30 @@ impl SweepPlan {
         };
         let conditions = cfg.conditions(limits)?;
         let fly_f = conditions[0].wingbeat.frequency_hz;
-        let pair = ScalingPair::new(
-            Scale::SEED_FLY.with_frequency_hz(fly_f)?,
-            Scale::SEED_ROBOFLY,
-        )?;
-        let robot_f = match cfg.robot_frequency_hz {
+        // The robot side of the pair is the rig's own wing and fluid.
+        let (freq_source, given) = cfg.robot_frequency_source();
+        let pair = time_base::rig_pair(
+            &rig,
+            fly_f,
+            given.unwrap_or(config::DEFAULT_ROBOT_FREQUENCY_HZ),
+        )
+        .context("scaling the rig's [wing] and [fluid] against the fly")?;
+        let robot_f = match given {
             Some(f) => f,
-            None => pair.matched_robot_frequency_hz(Reynolds::SecondMoment)?,
+            None => {
+                let f = pair.matched_robot_frequency_hz(time_base::REYNOLDS)?;
+                anyhow::ensure!(
+                    (config::MIN_ROBOT_FREQUENCY_HZ..=config::MAX_ROBOT_FREQUENCY_HZ).contains(&f),
+                    "robot_frequency = \"matched\": the Reynolds-matched frequency of this rig's \
+                     wing and fluid is {f} Hz, outside [{}, {}] Hz",
+                    config::MIN_ROBOT_FREQUENCY_HZ,
+                    config::MAX_ROBOT_FREQUENCY_HZ
+                );
+                f
+            }
         };
         let pair = pair.with_robot_frequency(robot_f)?;
+        let time_base = TimeBase::new(&pair, freq_source)?;
         let schedule = schedule(&cfg, &conditions, robot_f);
         Ok(SweepPlan {
             cfg,
@@ -147,6 +169,7 @@ impl SweepPlan {
             fly_frequency_hz: fly_f,
             robot_frequency_hz: robot_f,
             pair,
+            time_base,
         })
     }
 
@@ -225,6 +248,8 @@ pub struct SweepOutcome {
     pub total: usize,
     /// Robot frequency used (Hz).
     pub robot_frequency_hz: f64,
+    /// The time base: frequency source, Reynolds mismatch, ratios.
+    pub time_base: TimeBase,
     /// Look-ahead underruns and other latched rig faults.
     pub underruns: u64,
     /// Wrench samples recorded.
@@ -259,6 +284,30 @@ pub struct SweepRun {
     topics: crate::topics::Topics,
     /// Conditions already complete in the bag (from an earlier, interrupted run).
     done_before: Vec<usize>,
+    /// Told of every completed condition (progress display); default: one line on stderr.
+    on_condition: Option<OnCondition>,
+}
+
+/// What [`SweepRun::on_condition`] installs.
+type OnCondition = Box<dyn FnMut(&ConditionDone)>;
+
+/// A condition the rig has completed (for progress displays).
+#[derive(Debug, Clone)]
+pub struct ConditionDone {
+    /// Condition index in the sweep.
+    pub index: usize,
+    /// Conditions of the sweep.
+    pub total: usize,
+    /// Condition name.
+    pub name: String,
+    /// Setpoints streamed.
+    pub setpoints: u64,
+    /// F/T samples recorded.
+    pub samples: u64,
+    /// Wingbeats of the condition.
+    pub wingbeats: usize,
+    /// Rig time of the segment (s).
+    pub rig_s: f64,
 }
 
 impl SweepRun {
@@ -291,6 +340,7 @@ impl SweepRun {
             external_rig: false,
             topics: crate::topics::Topics::default(),
             done_before: Vec::new(),
+            on_condition: None,
         })
     }
 
@@ -299,7 +349,7 @@ impl SweepRun {
     pub fn resume(out_dir: &Path) -> anyhow::Result<Self> {
         let plan = SweepPlan::load_run_dir(out_dir)?;
         let bag_dir = out_dir.join(files::BAG);
-        let (mut bag, done_before) = open_for_resume(&bag_dir)?;
+        let (mut bag, done_before) = open_for_resume(&bag_dir, plan.robot_frequency_hz)?;
         controller::stream::add_recorded_topics(&mut bag, &crate::topics::Topics::default())?;
         let done_before: Vec<usize> = done_before
             .into_iter()
@@ -312,6 +362,7 @@ impl SweepRun {
             external_rig: false,
             topics: crate::topics::Topics::default(),
             done_before,
+            on_condition: None,
         })
     }
 
@@ -337,6 +388,11 @@ impl SweepRun {
         self.topics = topics;
         self.external_rig = true;
         Ok(())
+    }
+
+    /// Call `f` for every completed condition instead of printing a line on stderr.
+    pub fn on_condition(&mut self, f: impl FnMut(&ConditionDone) + 'static) {
+        self.on_condition = Some(Box::new(f));
     }
 
     /// The conditions still to run.
@@ -427,6 +483,7 @@ impl SweepRun {
             rig_ids = Some(rx);
         }
         let bag = self.bag.as_mut().expect("the bag is open until finish");
+        let on_condition = &mut self.on_condition;
         let map = RigMotorMap(rig_model::motor_map::MotorMap::new(&plan.rig));
         let pending: Vec<usize> = (0..plan.conditions.len())
             .filter(|i| !self.done_before.contains(i))
@@ -477,14 +534,26 @@ impl SweepRun {
                 checkpoint(bag)?;
                 ex.completed.push(i);
                 tracing::info!(condition = %s.name, setpoints = rep.setpoints, "condition done");
-                progress!(
-                    "[{}/{}] {} — {} setpoints, {} samples",
-                    i + 1,
-                    plan.conditions.len(),
-                    s.name,
-                    rep.setpoints,
-                    rep.batch_samples
-                );
+                let done = ConditionDone {
+                    index: i,
+                    total: plan.conditions.len(),
+                    name: s.name.clone(),
+                    setpoints: rep.setpoints,
+                    samples: rep.batch_samples,
+                    wingbeats: plan.cfg.wingbeats,
+                    rig_s: (rep.end_ns - rep.start_ns) as f64 * 1e-9,
+                };
+                match on_condition.as_mut() {
+                    Some(f) => f(&done),
+                    None => progress!(
+                        "[{}/{}] {} — {} setpoints, {} samples",
+                        i + 1,
+                        done.total,
+                        done.name,
+                        done.setpoints,
+                        done.samples
+                    ),
+                }
             }
             Ok(())
         })();
@@ -574,6 +643,7 @@ impl SweepRun {
                 plan.pair.force_ratio(),
                 plan.pair.moment_ratio()
             ),
+            format!("time base: {}", plan.time_base.summary()),
             format!(
                 "{} wingbeats per condition, the first {} discarded; recording: {}",
                 plan.cfg.wingbeats,
@@ -617,10 +687,18 @@ impl SweepRun {
             ));
         }
         let out = &self.out_dir;
-        write_atomic(
-            &out.join("report.md"),
-            analysis::render_markdown(&results, &header).as_bytes(),
-        )?;
+        let mut report = analysis::render_markdown(&results, &header);
+        if !self.external_rig && !results.is_empty() {
+            // The built-in rig's truth, by replay (see `decompose`).
+            let d = decompose::decompose(plan, &recorded, &by_file, &results)?;
+            report.push('\n');
+            report.push_str(&decompose::render_markdown(&d, &results));
+            write_atomic(
+                &out.join(files::DECOMPOSITION_CSV),
+                decompose::render_csv(&d).as_bytes(),
+            )?;
+        }
+        write_atomic(&out.join("report.md"), report.as_bytes())?;
         write_atomic(
             &out.join("results.csv"),
             analysis::render_csv(&results).as_bytes(),
@@ -641,6 +719,7 @@ impl SweepRun {
             results,
             total: plan.conditions.len(),
             robot_frequency_hz: plan.robot_frequency_hz,
+            time_base: plan.time_base,
             underruns: ex.rig.underruns,
             samples: n_samples,
             disturbances: ex.disturbances,
@@ -665,7 +744,8 @@ pub fn analyse(
     joints: &[analysis::tracking::RecordedJoints],
 ) -> anyhow::Result<Vec<ConditionResult>> {
     let dt_ns = (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64;
-    let qs = QsModel::new(QsConfig::fly_horizontal_stroke_plane())?;
+    // The fly of the prediction has the rig's joint spacing relative to the wing length.
+    let qs = QsModel::new(time_base::fly_prediction_config(&plan.rig, &plan.pair))?;
     let n_qs = 1000;
     let mut inputs = Vec::with_capacity(complete.len());
     // The baseline (global wingbeat, condition 0) must be complete for increments.
@@ -686,6 +766,7 @@ pub fn analyse(
             name: c.name.clone(),
             maneuver: c.maneuver,
             fraction: c.fraction,
+            variant: c.variant.clone(),
             target: c.target,
             applied_scale: c.applied_scale,
             window,
@@ -708,6 +789,7 @@ pub fn analyse(
     let momentum = rig_model::WingMomentum::new(&plan.rig)?;
     let none = analysis::tracking::RecordedJoints::default();
     for (r, &(_, rec)) in results.iter_mut().zip(complete) {
+        r.time_base = Some(plan.time_base);
         let (from, to) = rec.window_ns;
         let file = joints.get(rec.file_index).unwrap_or(&none);
         match analysis::tracking::track(&r.name, file, from, to, dt_ns, &momentum) {
@@ -762,12 +844,33 @@ pub fn complete_conditions(bag_dir: &Path) -> anyhow::Result<BTreeMap<usize, Rec
 }
 
 /// Repair a bag folder a kill left unfinished, open it for appending (a new file), and list
-/// its complete conditions.
-fn open_for_resume(bag_dir: &Path) -> anyhow::Result<(BagWriter, Vec<usize>)> {
+/// its complete conditions. Their records must name `robot_frequency_hz`, the frequency the
+/// rest will run at: a folder whose conditions ran at another one (a run from before 0.26 Hz
+/// became the default) is refused, never analysed with one ratio for two frequencies.
+fn open_for_resume(
+    bag_dir: &Path,
+    robot_frequency_hz: f64,
+) -> anyhow::Result<(BagWriter, Vec<usize>)> {
     let report = crate::record::repair_bag(bag_dir)
         .with_context(|| format!("repairing {}", bag_dir.display()))?;
     if report.changed() {
         progress!("{report}");
+    }
+    for m in crate::record::BagReader::open(bag_dir)?.metadata()? {
+        let ran = m.entries.get("robot_frequency_hz");
+        if m.name.starts_with("condition/")
+            && let Some(f) = ran.and_then(|v| v.parse::<f64>().ok())
+            && f != robot_frequency_hz
+        {
+            anyhow::bail!(
+                "{}: {} ran at {f} Hz, but the run folder's sweep.toml now gives \
+                 {robot_frequency_hz} Hz (the default is {} Hz; add robot_frequency_hz = {f} to \
+                 its sweep.toml to resume at the recorded frequency)",
+                bag_dir.display(),
+                m.name,
+                config::DEFAULT_ROBOT_FREQUENCY_HZ
+            );
+        }
     }
     let done = complete_conditions(bag_dir)?.into_keys().collect();
     Ok((BagWriter::append(bag_dir)?, done))
