@@ -166,7 +166,10 @@ fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
                 let f: Vec<&str> = line.split(',').collect();
                 assert_eq!(f.len(), 12, "{line}");
                 assert_eq!(f[11], "true", "replay differs: {line}");
-                let v: Vec<f64> = f[2..11].iter().map(|x| x.parse().expect("number")).collect();
+                let v: Vec<f64> = f[2..11]
+                    .iter()
+                    .map(|x| x.parse().expect("number"))
+                    .collect();
                 for (k, term) in v[1..6].iter().enumerate() {
                     assert_eq!(*term, 0.0, "term {} of an ideal rig: {line}", k + 1);
                 }
@@ -202,7 +205,9 @@ fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
             let csv = std::fs::read_to_string(out.join("results.csv")).expect("csv");
             let header = csv.lines().next().expect("header");
             assert!(
-                header.ends_with("reynolds_robot,reynolds_fly,reynolds_ratio,force_ratio,moment_ratio"),
+                header.ends_with(
+                    "reynolds_robot,reynolds_fly,reynolds_ratio,force_ratio,moment_ratio"
+                ),
                 "{header}"
             );
             assert!(csv.lines().nth(1).expect("row").contains(",0.26,default,"));

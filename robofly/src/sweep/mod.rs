@@ -28,8 +28,8 @@ use kinematics::quasi_steady::{BodyMotion, QsModel};
 use kinematics::wingbeat::Wing;
 use scaling::ScalingPair;
 
-use crate::analysis::time_base::{self, TimeBase};
 use crate::analysis::static_load::{PoseRecord, StaticLoadMode};
+use crate::analysis::time_base::{self, TimeBase};
 use crate::analysis::{self, ConditionInput, ConditionResult, SensorToStroke};
 use crate::controller::{
     self, Controller, RigMotorMap, SafetyLimits, Segment, SegmentTrajectory, StreamConfig,
