@@ -714,10 +714,7 @@ impl QsModel {
         let zw = pose.normal_axis();
         let w = pose.angular_velocity;
         let wt = body.angular_velocity_rad_s + w;
-        let a = body.velocity_m_s
-            + body
-                .angular_velocity_rad_s
-                .cross(self.joint_s.get(wing));
+        let a = body.velocity_m_s + body.angular_velocity_rad_s.cross(self.joint_s.get(wing));
         let b = wt.cross(&yw);
         let (dx, dy, dz) = (w.cross(&xw), w.cross(&yw), w.cross(&zw));
         let db = wt.cross(&dy) + pose.angular_acceleration.cross(&yw);
@@ -1451,7 +1448,8 @@ mod tests {
                     let zw = wing_pose(w, &wb.wing_state(w, t)).normal_axis();
                     model.for_each_element(w, &wb.wing_state(w, t), &body, |e| {
                         let k = e.index;
-                        let kink = |a: f64| a < 1e-4 || a > std::f64::consts::FRAC_PI_2 - 1e-4;
+                        let kink =
+                            |a: f64| !(1e-4..=std::f64::consts::FRAC_PI_2 - 1e-4).contains(&a);
                         if kink(lo[k]) || kink(hi[k]) || e.speed_m_s < 1e-3 {
                             return; // α̂ folds at 0 and 90°; nearly at rest
                         }

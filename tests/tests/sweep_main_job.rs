@@ -84,13 +84,11 @@ fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
                 };
                 let expected = nondim.star6(&fly);
                 let scale = expected[r.axis.expect("axis")].abs();
-                for k in 0..6 {
+                for (k, (meas, qs)) in r.measured_star.iter().zip(expected).enumerate() {
                     assert!(
-                        (r.measured_star[k] - expected[k]).abs() < 5e-3 * scale,
-                        "{} component {k}: measured {:e} against the rig's QS of its motion {:e}",
-                        r.name,
-                        r.measured_star[k],
-                        expected[k]
+                        (meas - qs).abs() < 5e-3 * scale,
+                        "{} component {k}: measured {meas:e} against the rig's QS of its motion {qs:e}",
+                        r.name
                     );
                 }
             }
@@ -158,7 +156,9 @@ fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
             let csv = std::fs::read_to_string(out.join("results.csv")).expect("csv");
             let header = csv.lines().next().expect("header");
             assert!(
-                header.ends_with("reynolds_robot,reynolds_fly,reynolds_ratio,force_ratio,moment_ratio"),
+                header.ends_with(
+                    "reynolds_robot,reynolds_fly,reynolds_ratio,force_ratio,moment_ratio"
+                ),
                 "{header}"
             );
             assert!(csv.lines().nth(1).expect("row").contains(",0.26,default,"));

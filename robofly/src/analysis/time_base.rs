@@ -63,10 +63,9 @@ pub fn fly_scale(frequency_hz: f64) -> Result<Scale, ScalingError> {
 /// `frequency_hz` ([`Scale::from_planform`]). Errors name the side and the field.
 pub fn robot_scale(rig: &impl RigHardware, frequency_hz: f64) -> Result<Scale, ScalingError> {
     let f = rig.fluid();
-    let fluid = Fluid::new(f.kinematic_viscosity_m2_s, f.density_kg_m3)
-        .map_err(|e| e.prefixed("robot"))?;
-    Scale::from_planform(&rig.wing().planform, frequency_hz, fluid)
-        .map_err(|e| e.prefixed("robot"))
+    let fluid =
+        Fluid::new(f.kinematic_viscosity_m2_s, f.density_kg_m3).map_err(|e| e.prefixed("robot"))?;
+    Scale::from_planform(&rig.wing().planform, frequency_hz, fluid).map_err(|e| e.prefixed("robot"))
 }
 
 /// The fly at `fly_frequency_hz` and the rig at `robot_frequency_hz`.
@@ -222,7 +221,11 @@ mod tests {
         let tb = TimeBase::new(&pair, FrequencySource::Default).unwrap();
         assert!((tb.matched_frequency_hz - 0.2692).abs() < 5e-4);
         assert!((tb.reynolds_mismatch() + 0.034).abs() < 1e-3);
-        assert!((tb.force_ratio - 42_664.0).abs() < 5.0, "{}", tb.force_ratio);
+        assert!(
+            (tb.force_ratio - 42_664.0).abs() < 5.0,
+            "{}",
+            tb.force_ratio
+        );
         let line = tb.summary();
         assert!(
             line.contains("robot 0.2600 Hz")
@@ -323,7 +326,8 @@ mod tests {
         let mean = |m: &QsModel, wb: &kinematics::wingbeat::Wingbeat, f: f64| {
             let mut wb = wb.clone();
             wb.frequency_hz = f;
-            m.wingbeat_average(&wb, 500, &BodyMotion::STATIONARY).total()
+            m.wingbeat_average(&wb, 500, &BodyMotion::STATIONARY)
+                .total()
         };
         let increment = |m: &QsModel, wb: &kinematics::wingbeat::Wingbeat, f: f64| {
             mean(m, wb, f) - mean(m, &global, f)
@@ -347,7 +351,12 @@ mod tests {
             let moment = b[3..].iter().fold(0.0f64, |m, v| m.max(v.abs()));
             for i in 0..6 {
                 let tol = 1e-9 * if i < 3 { big } else { moment };
-                assert!((a[i] - b[i]).abs() < tol, "{maneuver} {i}: {} vs {}", a[i], b[i]);
+                assert!(
+                    (a[i] - b[i]).abs() < tol,
+                    "{maneuver} {i}: {} vs {}",
+                    a[i],
+                    b[i]
+                );
             }
             let d = increment(&fly_default_joints, &wb, 189.0) * (1.0 / k);
             let axis = if maneuver == Maneuver::Mx { 3 } else { 5 };

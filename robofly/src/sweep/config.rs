@@ -486,7 +486,11 @@ mod tests {
             rig: "rig.toml".into(),
             ..SweepConfig::default()
         };
-        std::fs::write(dir.path().join("sweep.toml"), toml::to_string(&cfg).unwrap()).unwrap();
+        std::fs::write(
+            dir.path().join("sweep.toml"),
+            toml::to_string(&cfg).unwrap(),
+        )
+        .unwrap();
         let mut bag = BagWriter::create(dir.path().join("bag")).unwrap();
         let mut meta = std::collections::BTreeMap::new();
         for (k, v) in [
@@ -511,7 +515,11 @@ mod tests {
             robot_frequency_hz: Some(0.2691825807189542),
             ..cfg
         };
-        std::fs::write(dir.path().join("sweep.toml"), toml::to_string(&cfg).unwrap()).unwrap();
+        std::fs::write(
+            dir.path().join("sweep.toml"),
+            toml::to_string(&cfg).unwrap(),
+        )
+        .unwrap();
         let run = SweepRun::resume(dir.path()).expect("resumes");
         assert_eq!(run.pending(), vec![1]);
     }
@@ -533,14 +541,20 @@ mod tests {
             (FrequencySource::RobotFrequencyHz, Some(0.25))
         );
         for (text, keys) in [
-            ("robot_frequency = \"match\"", &["robot_frequency = \"match\"", "matched"][..]),
+            (
+                "robot_frequency = \"match\"",
+                &["robot_frequency = \"match\"", "matched"][..],
+            ),
             (
                 "robot_frequency = \"matched\"\nrobot_frequency_hz = 0.26",
                 &["robot_frequency", "robot_frequency_hz = 0.26", "conflict"][..],
             ),
             ("robot_frequency = 0.26", &["robot_frequency"][..]),
         ] {
-            let e = format!("{:#}", SweepConfig::from_toml_str(text, "s.toml").expect_err(text));
+            let e = format!(
+                "{:#}",
+                SweepConfig::from_toml_str(text, "s.toml").expect_err(text)
+            );
             for k in keys {
                 assert!(e.contains("s.toml") && e.contains(k), "{text}: {e}");
             }
