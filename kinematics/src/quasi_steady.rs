@@ -1448,7 +1448,8 @@ mod tests {
                     let zw = wing_pose(w, &wb.wing_state(w, t)).normal_axis();
                     model.for_each_element(w, &wb.wing_state(w, t), &body, |e| {
                         let k = e.index;
-                        let kink = |a: f64| a < 1e-4 || a > std::f64::consts::FRAC_PI_2 - 1e-4;
+                        let kink =
+                            |a: f64| !(1e-4..=std::f64::consts::FRAC_PI_2 - 1e-4).contains(&a);
                         if kink(lo[k]) || kink(hi[k]) || e.speed_m_s < 1e-3 {
                             return; // α̂ folds at 0 and 90°; nearly at rest
                         }
