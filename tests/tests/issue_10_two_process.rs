@@ -157,7 +157,7 @@ fn results(dir: &Path) -> String {
 }
 
 /// The rig's closing line says how many chunks it accepted and that none were foreign.
-fn assert_no_crosstalk(report: &str, namespace: &str) {
+fn assert_no_crosstalk(report: &str, namespace: &str, segments: usize) {
     let line = report
         .lines()
         .find(|l| l.contains("robofly rig: stopped"))
@@ -166,7 +166,10 @@ fn assert_no_crosstalk(report: &str, namespace: &str) {
         line.contains(" 0 refused, 0 foreign"),
         "{namespace}: {line}"
     );
-    assert!(line.contains("2 segments"), "{namespace}: {line}");
+    assert!(
+        line.contains(&format!(" {segments} segments")),
+        "{namespace}: {line}"
+    );
 }
 
 #[test]
@@ -193,9 +196,9 @@ fn external_rig_process_gives_the_in_process_results() {
         ],
     );
     let err = finish(s, "external sweep");
-    assert!(!err.contains("[1/2]"), "-q prints no progress:\n{err}");
+    assert!(!err.contains("[1/"), "-q prints no progress:\n{err}");
     let report = stop_rig(rig);
-    assert_no_crosstalk(&report, "/robofly");
+    assert_no_crosstalk(&report, "/robofly", results(&ext).lines().count() - 1);
     assert_eq!(results(&ext), results(&tmp.path().join("in")));
 }
 
@@ -242,8 +245,8 @@ fn two_namespaced_rigs_side_by_side() {
             out
         })
         .collect();
-    for (rig, (ns, _)) in rigs.into_iter().zip(&sweeps) {
-        assert_no_crosstalk(&stop_rig(rig), ns);
+    for ((rig, (ns, _)), ext) in rigs.into_iter().zip(&sweeps).zip(&outs) {
+        assert_no_crosstalk(&stop_rig(rig), ns, results(ext).lines().count() - 1);
     }
     for ((ns, file), ext) in sweeps.iter().zip(&outs) {
         let own = tmp.path().join(format!("in{}", ns.replace('/', "_")));

@@ -692,6 +692,8 @@ mod tests {
         let mut meta = std::collections::BTreeMap::new();
         for (k, v) in [
             ("name", "global"),
+            ("start_ns", "1"),
+            ("end_ns", "3"),
             ("average_from_ns", "1"),
             ("average_to_ns", "2"),
             ("robot_frequency_hz", "0.2691825807189542"),
