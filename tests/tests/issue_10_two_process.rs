@@ -239,7 +239,7 @@ fn two_namespaced_rigs_side_by_side() {
             let err = finish(child, &out.display().to_string());
             // Not a terminal: one plain line per condition.
             assert!(
-                err.contains("[1/2] global") && err.contains("[2/2]"),
+                err.contains("[1/3] global") && err.contains("[3/3]"),
                 "{err}"
             );
             out
