@@ -720,7 +720,9 @@ mod tests {
         )
         .unwrap();
         let run = SweepRun::resume(dir.path()).expect("resumes");
-        assert_eq!(run.pending(), vec![1]);
+        // Everything but the recorded baseline (the maneuver, and the baseline's repeat).
+        let rest: Vec<usize> = (1..run.plan().conditions.len()).collect();
+        assert_eq!(run.pending(), rest);
     }
 
     /// 0.26 Hz unless the sweep says otherwise; "matched" is one key away; bad or conflicting
