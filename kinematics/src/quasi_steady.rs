@@ -714,10 +714,7 @@ impl QsModel {
         let zw = pose.normal_axis();
         let w = pose.angular_velocity;
         let wt = body.angular_velocity_rad_s + w;
-        let a = body.velocity_m_s
-            + body
-                .angular_velocity_rad_s
-                .cross(self.joint_s.get(wing));
+        let a = body.velocity_m_s + body.angular_velocity_rad_s.cross(self.joint_s.get(wing));
         let b = wt.cross(&yw);
         let (dx, dy, dz) = (w.cross(&xw), w.cross(&yw), w.cross(&zw));
         let db = wt.cross(&dy) + pose.angular_acceleration.cross(&yw);

@@ -111,11 +111,7 @@ impl Scale {
         frequency_hz: f64,
         fluid: Fluid,
     ) -> Result<Self, ScalingError> {
-        let (r0, l, area) = (
-            planform.root_offset_m,
-            planform.length_m,
-            planform.area_m2,
-        );
+        let (r0, l, area) = (planform.root_offset_m, planform.length_m, planform.area_m2);
         positive("planform.area_m2", area)?;
         let r = r0 + l;
         let second_moment = r0 * r0 + 2.0 * r0 * l * planform.r_hat(1) + l * l * planform.r2_sq();
@@ -243,8 +239,7 @@ mod tests {
     /// The seed's planforms give the seed's scales; a root offset moves R and r̂₂² to the joint.
     #[test]
     fn scale_from_planform() {
-        let robot =
-            Scale::from_planform(&Planform::robot(), 0.26, Fluid::MINERAL_OIL_25C).unwrap();
+        let robot = Scale::from_planform(&Planform::robot(), 0.26, Fluid::MINERAL_OIL_25C).unwrap();
         assert_eq!(robot.wing_length_m, Scale::SEED_ROBOFLY.wing_length_m);
         assert!((robot.r2_sq - Scale::SEED_ROBOFLY.r2_sq).abs() < 1e-9);
         assert_eq!(robot.fluid, Scale::SEED_ROBOFLY.fluid);
@@ -258,7 +253,10 @@ mod tests {
         let s = Scale::from_planform(&pf, 0.26, Fluid::MINERAL_OIL_25C).unwrap();
         assert!((s.wing_length_m - 0.25).abs() < 1e-15);
         let el = pf.blade_elements(4000).unwrap();
-        let i2: f64 = el.iter().map(|e| e.chord_m * e.width_m * e.radius_m.powi(2)).sum();
+        let i2: f64 = el
+            .iter()
+            .map(|e| e.chord_m * e.width_m * e.radius_m.powi(2))
+            .sum();
         let ours = s.r2_sq * s.wing_area_m2() * s.wing_length_m.powi(2);
         assert!((ours / i2 - 1.0).abs() < 1e-5, "{ours} vs {i2}");
         let e = Scale::from_planform(&Planform::robot(), 0.0, Fluid::AIR_25C).unwrap_err();

@@ -137,13 +137,15 @@ fn tracking_error_and_residual_momentum_on_the_default_rig_and_with_lost_steps()
                     );
                 }
                 // Over whole wingbeats the executed motion nearly repeats: what is left comes
-                // from the servos' 50 Hz frames, which do not divide the wingbeat period.
+                // from the servos' 50 Hz frames, which do not divide the wingbeat period, so the
+                // servos end a window at another phase of their frame than they began it (η̈ of
+                // ≈ 2000°/s² over up to a 20 ms frame: tens of °/s).
                 let p = t.periodicity.as_ref().expect("periodicity");
                 assert!(p.max_angle_change_deg() < 0.25, "{}: {p:?}", r.name);
-                assert!(p.max_rate_change_deg_s() < 25.0, "{}: {p:?}", r.name);
+                assert!(p.max_rate_change_deg_s() < 50.0, "{}: {p:?}", r.name);
                 let m = &p.momentum_rate;
                 let (f, q) = (norm(&m[..3]), norm(&m[3..]));
-                assert!(f < 1e-3 && q < 1e-5, "{}: ΔP/T {f} N, ΔL/T {q} N·m", r.name);
+                assert!(f < 1e-3 && q < 5e-5, "{}: ΔP/T {f} N, ΔL/T {q} N·m", r.name);
             }
             // The bias the residual leaves on the increment is a tiny part of it.
             let (base, fz) = (&clean.results[0], &clean.results[1]);
@@ -194,7 +196,21 @@ fn tracking_error_and_residual_momentum_on_the_default_rig_and_with_lost_steps()
                         f.name
                     );
                 }
-                assert!(norm(&rate(f)[..3]) > norm(&rate(c)[..3]), "{}", f.name);
+                // Exactly: the right wing ends the window turned by the lost angle δ about its
+                // stroke axis (z), so the momentum it ends with is turned too; P_z stays, and
+                // |ΔP_xy| grows by 2 sin(δ/2)·|P_right,xy| ≥ 2 sin(δ/2)·|P_x|/2 (the wings' x
+                // momenta are equal, their y momenta opposite).
+                let t_s = (pf.t_end_ns - pf.t_start_ns) as f64 * 1e-9;
+                let d: Vec<f64> = (0..3).map(|k| (rate(f)[k] - rate(c)[k]) * t_s).collect();
+                let dxy = norm(&d[..2]);
+                let at_least = (LOST_DEG.to_radians() / 2.0).sin() * pc.momentum_end[0].abs();
+                assert!(dxy > 0.999 * at_least, "{}: {dxy} < {at_least}", f.name);
+                assert!(
+                    d[2].abs() < 1e-6 * dxy,
+                    "{}: ΔP_z changed by {}",
+                    f.name,
+                    d[2]
+                );
             }
         },
     );

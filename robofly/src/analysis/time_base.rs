@@ -63,10 +63,9 @@ pub fn fly_scale(frequency_hz: f64) -> Result<Scale, ScalingError> {
 /// `frequency_hz` ([`Scale::from_planform`]). Errors name the side and the field.
 pub fn robot_scale(rig: &impl RigHardware, frequency_hz: f64) -> Result<Scale, ScalingError> {
     let f = rig.fluid();
-    let fluid = Fluid::new(f.kinematic_viscosity_m2_s, f.density_kg_m3)
-        .map_err(|e| e.prefixed("robot"))?;
-    Scale::from_planform(&rig.wing().planform, frequency_hz, fluid)
-        .map_err(|e| e.prefixed("robot"))
+    let fluid =
+        Fluid::new(f.kinematic_viscosity_m2_s, f.density_kg_m3).map_err(|e| e.prefixed("robot"))?;
+    Scale::from_planform(&rig.wing().planform, frequency_hz, fluid).map_err(|e| e.prefixed("robot"))
 }
 
 /// The fly at `fly_frequency_hz` and the rig at `robot_frequency_hz`.
@@ -222,7 +221,11 @@ mod tests {
         let tb = TimeBase::new(&pair, FrequencySource::Default).unwrap();
         assert!((tb.matched_frequency_hz - 0.2692).abs() < 5e-4);
         assert!((tb.reynolds_mismatch() + 0.034).abs() < 1e-3);
-        assert!((tb.force_ratio - 42_664.0).abs() < 5.0, "{}", tb.force_ratio);
+        assert!(
+            (tb.force_ratio - 42_664.0).abs() < 5.0,
+            "{}",
+            tb.force_ratio
+        );
         let line = tb.summary();
         assert!(
             line.contains("robot 0.2600 Hz")

@@ -36,14 +36,26 @@ pub struct JointSample {
     pub velocity: [f64; JOINTS],
 }
 
-/// The commanded and executed joint motion of one bag file, each in time order.
+/// The commanded and executed joint motion around one averaging window, each in time order.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RecordedJoints {
-    /// Every setpoint point sent (absolute rig time, ns); a later point at the same time
+    /// The setpoint points sent (absolute rig time, ns); a later point at the same time
     /// replaces an earlier one, as in the rig's buffer.
     pub setpoints: Vec<(i64, JointSetpoint)>,
-    /// Every joint state published.
+    /// The joint states published.
     pub states: Vec<JointSample>,
+}
+
+impl RecordedJoints {
+    /// Sort by time; of two setpoints (or states) at one time the later recorded one stays.
+    fn sort(&mut self) {
+        self.setpoints.reverse();
+        self.setpoints.sort_by_key(|p| p.0);
+        self.setpoints.dedup_by_key(|p| p.0);
+        self.states.reverse();
+        self.states.sort_by_key(|s| s.t_ns);
+        self.states.dedup_by_key(|s| s.t_ns);
+    }
 }
 
 /// The joint state `m` in [`JOINT_NAMES`] order (joints by name; without names, in the
@@ -66,42 +78,141 @@ fn joint_sample(m: &JointState) -> Option<JointSample> {
     Some(s)
 }
 
-/// The setpoints (`setpoint_topic`) and joint states (`state_topic`) of a bag folder, one
-/// [`RecordedJoints`] per file (like [`super::read_samples_by_file`]: a condition rerun into a
-/// later file after a kill is read from that file only). Chunks the rig would refuse
-/// (malformed) are left out, as the rig leaves them out.
-pub fn read_joints_by_file(
+/// An averaging window to analyse: its condition, the bag file its record is in, and the
+/// window `[from_ns, to_ns)` (rig time).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct WindowSpec {
+    /// Condition name.
+    pub condition: String,
+    /// Index of the bag file holding the condition (its `condition/NNN` record).
+    pub file_index: usize,
+    /// Window start (ns).
+    pub from_ns: i64,
+    /// Window end (ns).
+    pub to_ns: i64,
+}
+
+/// Rig time kept around a window (ns): setpoints before it for the interpolation bracket, the
+/// end state after it. A window is complete once a joint state this far past its end is read.
+const MARGIN_NS: i64 = 500_000_000;
+
+/// [`track`] for every window of `windows` from a bag folder's setpoints (`setpoint_topic`)
+/// and joint states (`state_topic`), in one pass over the bag. Each window reads only its own
+/// file (a condition rerun into a later file after a kill is read from that file only), and
+/// only the messages around it are held, one window at a time: memory does not grow with
+/// the bag. Chunks the rig would refuse (malformed) are left out, as the rig leaves them out.
+pub fn track_windows(
     bag_dir: &std::path::Path,
     setpoint_topic: &str,
     state_topic: &str,
-) -> Result<Vec<RecordedJoints>, crate::record::RecordError> {
+    windows: &[WindowSpec],
+    dt_ns: i64,
+    momentum: &WingMomentum,
+) -> Result<Vec<Result<Tracking, TrackingError>>, crate::record::RecordError> {
     let reader = crate::record::BagReader::open(bag_dir)?;
-    let mut out: Vec<RecordedJoints> = vec![RecordedJoints::default(); reader.files().len()];
+    let mut out: Vec<Option<Result<Tracking, TrackingError>>> = vec![None; windows.len()];
+    // The windows of each file by start, and the longest, to find those near a time fast.
+    let mut by_file: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
+    for (k, w) in windows.iter().enumerate() {
+        by_file.entry(w.file_index).or_default().push(k);
+    }
+    for ks in by_file.values_mut() {
+        ks.sort_by_key(|&k| windows[k].from_ns);
+    }
+    let longest = windows
+        .iter()
+        .map(|w| w.to_ns - w.from_ns)
+        .max()
+        .unwrap_or(0);
+    let near = |file: usize, t: i64| -> Vec<usize> {
+        let Some(ks) = by_file.get(&file) else {
+            return Vec::new();
+        };
+        let j = ks.partition_point(|&k| windows[k].from_ns - MARGIN_NS <= t);
+        ks[..j]
+            .iter()
+            .rev()
+            .take_while(|&&k| windows[k].from_ns + longest + MARGIN_NS > t)
+            .copied()
+            .filter(|&k| t < windows[k].to_ns + MARGIN_NS)
+            .collect()
+    };
+    let mut open: std::collections::BTreeMap<usize, RecordedJoints> = Default::default();
+    let finish = |k: usize, mut rec: RecordedJoints, out: &mut [Option<_>]| {
+        rec.sort();
+        let w = &windows[k];
+        out[k] = Some(track(
+            &w.condition,
+            &rec,
+            w.from_ns,
+            w.to_ns,
+            dt_ns,
+            momentum,
+        ));
+    };
+    let mut file = usize::MAX;
     for m in reader.messages() {
         let m = m?;
-        let file = &mut out[m.file_index];
+        if m.file_index != file {
+            // A new file: the windows of the previous one are complete.
+            for (k, rec) in std::mem::take(&mut open) {
+                finish(k, rec, &mut out);
+            }
+            file = m.file_index;
+        }
         if m.topic() == setpoint_topic {
             let jt: JointTrajectory = m.decode()?;
-            if let Ok(points) = trajectory_points(&jt) {
-                file.setpoints.extend(points);
+            let Ok(points) = trajectory_points(&jt) else {
+                continue;
+            };
+            for p in points {
+                for k in near(file, p.0) {
+                    if out[k].is_none() {
+                        open.entry(k).or_default().setpoints.push(p);
+                    }
+                }
             }
         } else if m.topic() == state_topic {
             let js: JointState = m.decode()?;
-            if let Some(s) = joint_sample(&js) {
-                file.states.push(s);
+            let Some(s) = joint_sample(&js) else {
+                continue;
+            };
+            // A state this far past a window's end completes it.
+            let done: Vec<usize> = open
+                .keys()
+                .copied()
+                .filter(|&k| s.t_ns >= windows[k].to_ns + MARGIN_NS)
+                .collect();
+            for k in done {
+                let rec = open.remove(&k).unwrap_or_default();
+                finish(k, rec, &mut out);
+            }
+            for k in near(file, s.t_ns) {
+                if out[k].is_none() {
+                    open.entry(k).or_default().states.push(s);
+                }
             }
         }
     }
-    for f in &mut out {
-        // Stable: of two points at one time the later one stays (the buffer's map overwrites).
-        f.setpoints.sort_by_key(|p| p.0);
-        f.setpoints.reverse();
-        f.setpoints.dedup_by_key(|p| p.0);
-        f.setpoints.reverse();
-        f.states.sort_by_key(|s| s.t_ns);
-        f.states.dedup_by_key(|s| s.t_ns);
+    for (k, rec) in open {
+        finish(k, rec, &mut out);
     }
-    Ok(out)
+    Ok(windows
+        .iter()
+        .zip(out)
+        .map(|(w, r)| {
+            r.unwrap_or_else(|| {
+                track(
+                    &w.condition,
+                    &RecordedJoints::default(),
+                    w.from_ns,
+                    w.to_ns,
+                    dt_ns,
+                    momentum,
+                )
+            })
+        })
+        .collect())
 }
 
 /// The commanded setpoint at `t_ns` from time-ordered `points`, as the rig's look-ahead
@@ -520,6 +631,120 @@ mod tests {
             assert_eq!(commanded_at(&pts, t), buf.take_at(t), "t = {t}");
         }
         assert_eq!(commanded_at(&pts, 62_000_001), None);
+    }
+
+    #[test]
+    fn windows_read_from_a_bag_equal_the_in_memory_analysis() {
+        // Two segments recorded as the controller records them (setpoint chunks of 20 points
+        // ahead of the states), a third window that is in no file, and a condition's window in
+        // a second file; track_windows holds one window at a time and must agree with track.
+        use crate::wire::{Duration, Header, JointTrajectoryPoint, Time};
+        let tmp = tempfile::tempdir().expect("tempdir");
+        let dir = tmp.path().join("bag");
+        let topics = crate::topics::Topics::default();
+        let m = momentum();
+        let cmd = |t: i64| std::array::from_fn(|j| 0.2 * (1e-9 * t as f64 + j as f64).sin());
+        // The rerun in the second file tracks worse: a window must read its own file only.
+        let exe = |t: i64, file: usize| -> [f64; JOINTS] {
+            let c: [f64; JOINTS] = cmd(t);
+            let a = 0.01 * (1 + file) as f64;
+            std::array::from_fn(|j| c[j] + a * (3e-9 * t as f64 + j as f64).cos())
+        };
+        let segments = [
+            (1_000_000_000i64, 3_000_000_000i64),
+            (5_000_000_000, 7_000_000_000),
+        ];
+        let mut expected = Vec::new();
+        for (file, segs) in [(0, &segments[..]), (1, &segments[..1])] {
+            let mut bag = if file == 0 {
+                crate::record::BagWriter::create(&dir).expect("bag")
+            } else {
+                crate::record::BagWriter::append(&dir).expect("bag")
+            };
+            crate::controller::stream::add_recorded_topics(&mut bag, &topics).expect("topics");
+            for &(start, end) in segs {
+                let mut mem = RecordedJoints::default();
+                let mut t = start;
+                while t <= end {
+                    let jt = JointTrajectory {
+                        header: Header {
+                            stamp: Time::from_nanos(t),
+                            frame_id: String::new(),
+                        },
+                        joint_names: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
+                        points: (0..20)
+                            .map(|k| JointTrajectoryPoint {
+                                positions: cmd(t + k * 1_000_000).to_vec(),
+                                velocities: vec![0.0; JOINTS],
+                                accelerations: vec![],
+                                effort: vec![],
+                                time_from_start: Duration::from_nanos(k * 1_000_000),
+                            })
+                            .collect(),
+                    };
+                    bag.write(&topics.joint_setpoints, t as u64, &jt)
+                        .expect("write");
+                    mem.setpoints
+                        .extend(trajectory_points(&jt).expect("points"));
+                    for k in 0..20 {
+                        let ts = t + k * 1_000_000;
+                        let s = JointSample {
+                            t_ns: ts,
+                            position: exe(ts, file),
+                            velocity: cmd(ts),
+                        };
+                        let js = JointState {
+                            header: Header {
+                                stamp: Time::from_nanos(ts),
+                                frame_id: String::new(),
+                            },
+                            name: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
+                            position: s.position.to_vec(),
+                            velocity: s.velocity.to_vec(),
+                            effort: vec![],
+                        };
+                        bag.write(&topics.joint_states, ts as u64, &js)
+                            .expect("write");
+                        mem.states.push(s);
+                    }
+                    t += 20_000_000;
+                }
+                let (from, to) = (start + 500_000_000, end - 500_000_000);
+                expected.push((
+                    WindowSpec {
+                        condition: format!("c{start}/{file}"),
+                        file_index: file,
+                        from_ns: from,
+                        to_ns: to,
+                    },
+                    track("", &mem, from, to, 1_000_000, &m).expect("track"),
+                ));
+            }
+            bag.finish().expect("finish");
+        }
+        let mut windows: Vec<WindowSpec> = expected.iter().map(|e| e.0.clone()).collect();
+        windows.push(WindowSpec {
+            condition: "nowhere".into(),
+            file_index: 0,
+            from_ns: 20_000_000_000,
+            to_ns: 21_000_000_000,
+        });
+        let got = track_windows(
+            &dir,
+            &topics.joint_setpoints,
+            &topics.joint_states,
+            &windows,
+            1_000_000,
+            &m,
+        )
+        .expect("bag");
+        assert_eq!(got.len(), 4);
+        for ((_, want), got) in expected.iter().zip(&got) {
+            let got = got.as_ref().expect("tracked");
+            assert_eq!(got, want);
+            assert!(got.samples == 1000 && got.rms_max_deg > 0.1, "{got:?}");
+        }
+        assert!(matches!(&got[3], Err(TrackingError::NoStates { .. })));
     }
 
     /// Joint states of a closed wingbeat at `f_hz` every 1 ms from `t0_ns`, `n` of them.

@@ -654,14 +654,20 @@ mod tests {
             (FrequencySource::RobotFrequencyHz, Some(0.25))
         );
         for (text, keys) in [
-            ("robot_frequency = \"match\"", &["robot_frequency = \"match\"", "matched"][..]),
+            (
+                "robot_frequency = \"match\"",
+                &["robot_frequency = \"match\"", "matched"][..],
+            ),
             (
                 "robot_frequency = \"matched\"\nrobot_frequency_hz = 0.26",
                 &["robot_frequency", "robot_frequency_hz = 0.26", "conflict"][..],
             ),
             ("robot_frequency = 0.26", &["robot_frequency"][..]),
         ] {
-            let e = format!("{:#}", SweepConfig::from_toml_str(text, "s.toml").expect_err(text));
+            let e = format!(
+                "{:#}",
+                SweepConfig::from_toml_str(text, "s.toml").expect_err(text)
+            );
             for k in keys {
                 assert!(e.contains("s.toml") && e.contains(k), "{text}: {e}");
             }

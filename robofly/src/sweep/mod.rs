@@ -624,12 +624,24 @@ impl SweepRun {
             .collect();
         let n_samples: usize = by_file.iter().map(Vec::len).sum();
         let recorded: Vec<(usize, Recorded)> = complete.iter().map(|i| (*i, files[i])).collect();
-        let joints = analysis::tracking::read_joints_by_file(
+        let windows: Vec<analysis::tracking::WindowSpec> = recorded
+            .iter()
+            .map(|(i, rec)| analysis::tracking::WindowSpec {
+                condition: plan.conditions[*i].name.clone(),
+                file_index: rec.file_index,
+                from_ns: rec.window_ns.0,
+                to_ns: rec.window_ns.1,
+            })
+            .collect();
+        let tracking = analysis::tracking::track_windows(
             &bag_dir,
             &self.topics.joint_setpoints,
             &self.topics.joint_states,
+            &windows,
+            (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64,
+            &rig_model::WingMomentum::new(&plan.rig)?,
         )?;
-        let results = analyse(plan, &recorded, &by_file, &joints)?;
+        let results = analyse(plan, &recorded, &by_file, &tracking)?;
         let partial = complete.len() < plan.conditions.len();
         let mut header = vec![
             format!("sweep `{}` from {}", plan.cfg.name, plan.source),
@@ -736,12 +748,13 @@ fn unix_s() -> u64 {
 }
 
 /// Analyse the complete conditions of `plan` (index and record) from the recorded samples
-/// and joints (per bag file, in time order), each over the window its record names.
+/// (per bag file, in time order), each over the window its record names; `tracking` holds
+/// each one's tracking error and periodicity ([`analysis::tracking::track_windows`]).
 pub fn analyse(
     plan: &SweepPlan,
     complete: &[(usize, Recorded)],
     by_file: &[Vec<analysis::Sample>],
-    joints: &[analysis::tracking::RecordedJoints],
+    tracking: &[Result<analysis::tracking::Tracking, analysis::tracking::TrackingError>],
 ) -> anyhow::Result<Vec<ConditionResult>> {
     let dt_ns = (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64;
     // The fly of the prediction has the rig's joint spacing relative to the wing length.
@@ -786,14 +799,10 @@ pub fn analyse(
         plan.pair.moment_ratio(),
         &NondimScales::fly(plan.fly_frequency_hz),
     )?;
-    let momentum = rig_model::WingMomentum::new(&plan.rig)?;
-    let none = analysis::tracking::RecordedJoints::default();
-    for (r, &(_, rec)) in results.iter_mut().zip(complete) {
+    for (r, t) in results.iter_mut().zip(tracking) {
         r.time_base = Some(plan.time_base);
-        let (from, to) = rec.window_ns;
-        let file = joints.get(rec.file_index).unwrap_or(&none);
-        match analysis::tracking::track(&r.name, file, from, to, dt_ns, &momentum) {
-            Ok(t) => r.tracking = Some(t),
+        match t {
+            Ok(t) => r.tracking = Some(*t),
             Err(e) => tracing::warn!("{e}"),
         }
     }
