@@ -626,10 +626,22 @@ impl SweepRun {
             .collect();
         let n_samples: usize = by_file.iter().map(Vec::len).sum();
         let recorded: Vec<(usize, Recorded)> = complete.iter().map(|i| (*i, files[i])).collect();
-        let joints = analysis::tracking::read_joints_by_file(
+        let windows: Vec<analysis::tracking::WindowSpec> = recorded
+            .iter()
+            .map(|(i, rec)| analysis::tracking::WindowSpec {
+                condition: plan.conditions[*i].name.clone(),
+                file_index: rec.file_index,
+                from_ns: rec.window_ns.0,
+                to_ns: rec.window_ns.1,
+            })
+            .collect();
+        let tracking = analysis::tracking::track_windows(
             &bag_dir,
             &self.topics.joint_setpoints,
             &self.topics.joint_states,
+            &windows,
+            (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64,
+            &rig_model::WingMomentum::new(&plan.rig)?,
         )?;
         let static_mode =
             StaticLoadMode::from_key(&plan.cfg.static_load).map_err(anyhow::Error::msg)?;
@@ -642,7 +654,7 @@ impl SweepRun {
             )?,
             StaticLoadMode::None => PoseRecord::default(),
         };
-        let results = analyse(plan, &recorded, &by_file, &joints, &poses)?;
+        let results = analyse(plan, &recorded, &by_file, &tracking, &poses)?;
         let partial = complete.len() < plan.conditions.len();
         let mut header = vec![
             format!("sweep `{}` from {}", plan.cfg.name, plan.source),
@@ -751,7 +763,8 @@ fn unix_s() -> u64 {
 }
 
 /// Analyse the complete conditions of `plan` (index and record) from the recorded samples
-/// and joints (per bag file, in time order), each over the window its record names. With
+/// (per bag file, in time order), each over the window its record names; `tracking` holds
+/// each one's tracking error and periodicity ([`analysis::tracking::track_windows`]). With
 /// `static_load = "model"` the wings' static load at the recorded joint angles (`poses`) is
 /// taken out of every sample first; with `drift_block > 0` the baseline's drift between its
 /// repeats is taken out of the means (`analysis::drift`).
@@ -759,7 +772,7 @@ pub fn analyse(
     plan: &SweepPlan,
     complete: &[(usize, Recorded)],
     by_file: &[Vec<analysis::Sample>],
-    joints: &[analysis::tracking::RecordedJoints],
+    tracking: &[Result<analysis::tracking::Tracking, analysis::tracking::TrackingError>],
     poses: &PoseRecord,
 ) -> anyhow::Result<Vec<ConditionResult>> {
     use analysis::corrections::Corrections;
@@ -920,14 +933,10 @@ pub fn analyse(
             r.measured_star = [f64::NAN; 6];
         }
     }
-    let momentum = rig_model::WingMomentum::new(&plan.rig)?;
-    let none = analysis::tracking::RecordedJoints::default();
-    for (r, &(_, rec)) in results.iter_mut().zip(complete) {
+    for (r, t) in results.iter_mut().zip(tracking) {
         r.time_base = Some(plan.time_base);
-        let (from, to) = rec.window_ns;
-        let file = joints.get(rec.file_index).unwrap_or(&none);
-        match analysis::tracking::track(&r.name, file, from, to, dt_ns, &momentum) {
-            Ok(t) => r.tracking = Some(t),
+        match t {
+            Ok(t) => r.tracking = Some(*t),
             Err(e) => tracing::warn!("{e}"),
         }
     }
