@@ -21,7 +21,8 @@ fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-/// A short sweep: the baseline and `maneuvers` at full strength, 3 wingbeats each.
+/// A short sweep: the baseline, `maneuvers` at full strength and the baseline again, 3
+/// wingbeats each.
 fn sweep_file(dir: &Path, name: &str, maneuvers: &str) -> PathBuf {
     let rig = repo().join("config/rig/robofly.toml");
     let text = format!(
@@ -163,7 +164,8 @@ fn assert_no_crosstalk(report: &str, namespace: &str) {
         line.contains(" 0 refused, 0 foreign"),
         "{namespace}: {line}"
     );
-    assert!(line.contains("2 segments"), "{namespace}: {line}");
+    // The baseline, the maneuver and the baseline's repeat that closes the drift block.
+    assert!(line.contains("3 segments"), "{namespace}: {line}");
 }
 
 #[test]
