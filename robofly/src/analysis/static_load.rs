@@ -103,14 +103,31 @@ pub struct PoseRecord {
 }
 
 impl PoseRecord {
-    /// Read the joint states of `joint_topic` and the tare reports of the diagnostics status
-    /// `status_name` on `diagnostics_topic` from a bag folder.
+    /// Read the joint states of `joint_topic` inside `windows` (rig time `[from, to)`, ns; the
+    /// others are not needed) and the tare reports of the diagnostics status `status_name` on
+    /// `diagnostics_topic` from a bag folder.
     pub fn read(
         bag_dir: &Path,
         joint_topic: &str,
         diagnostics_topic: &str,
         status_name: &str,
+        windows: &[(i64, i64)],
     ) -> Result<Self, RecordError> {
+        // Windows by start, with the latest end of any window starting at or before each one:
+        // `t` is inside their union if it is before that end.
+        let mut windows = windows.to_vec();
+        windows.sort_unstable();
+        let ends: Vec<i64> = windows
+            .iter()
+            .scan(i64::MIN, |m, w| {
+                *m = (*m).max(w.1);
+                Some(*m)
+            })
+            .collect();
+        let inside = |t: i64| {
+            let k = windows.partition_point(|w| w.0 <= t);
+            k > 0 && t < ends[k - 1]
+        };
         let reader = BagReader::open(bag_dir)?;
         let n = reader.files().len();
         let mut out = PoseRecord {
@@ -121,8 +138,12 @@ impl PoseRecord {
             let m = m?;
             if m.topic() == joint_topic {
                 let js: JointState = m.decode()?;
+                let t = js.header.stamp.as_nanos();
+                if !inside(t) {
+                    continue;
+                }
                 if let Some(q) = ordered_angles(&js) {
-                    out.joints[m.file_index].push((js.header.stamp.as_nanos(), q));
+                    out.joints[m.file_index].push((t, q));
                 }
             } else if m.topic() == diagnostics_topic {
                 let d: DiagnosticArray = m.decode()?;

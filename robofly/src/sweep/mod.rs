@@ -565,6 +565,10 @@ impl SweepRun {
                 &self.topics.joint_states,
                 &self.topics.diagnostics,
                 &self.topics.status_name,
+                &recorded
+                    .iter()
+                    .map(|(_, r)| r.window_ns)
+                    .collect::<Vec<_>>(),
             )?,
             StaticLoadMode::None => PoseRecord::default(),
         };

@@ -5,7 +5,9 @@
 //! 1. true wrench in the sensor frame (N, N·m) → **mount resonance** (second order per axis,
 //!    unit DC gain; the loaded plate rings on the transducer's stiffness);
 //! 2. \+ **bias**: power-up offset, random walk, temperature term `k · ΔT(t)`, and drifting-bias
-//!    faults (in output-axis units, so they map into the gauges like a load);
+//!    faults (in output-axis units, so they map into the gauges like a load); `ΔT` and the
+//!    faults at the absolute rig time, which survives a restart of the simulator
+//!    ([`ForceTorqueSensor::set_time_origin_s`]);
 //! 3. → six **gauge voltages** through the sensitivity `S = C⁻¹` of the 6×6 calibration matrix
 //!    `C` (ATI-style; [`Calibration::from_ati_xml`] or the default matrix);
 //! 4. → analog **anti-alias low-pass** per gauge channel (first order, or second-order
