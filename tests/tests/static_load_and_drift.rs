@@ -172,6 +172,7 @@ fn heavy_wings_without_fluid_give_zero_increments_once_their_weight_is_subtracte
                 &plan,
                 &complete,
                 &by_file,
+                &[],
                 &robofly::analysis::static_load::PoseRecord::default(),
             )
             .expect("analysis");

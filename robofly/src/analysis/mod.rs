@@ -14,11 +14,14 @@
 //! Before that, the sweep takes out what is not aerodynamics and does not cancel in the
 //! difference: the pose-dependent static load of the wings ([`static_load`]) and the sensor's
 //! drift between repeats of the baseline ([`drift`]); [`corrections`] records both per
-//! condition.
+//! condition. The pair comes from the rig's own wing and fluid ([`time_base`]); [`tracking`]
+//! reports how well the executed motion followed the commanded one and how periodic it was.
 
 pub mod corrections;
 pub mod drift;
 pub mod static_load;
+pub mod time_base;
+pub mod tracking;
 
 use std::fmt::Write as _;
 
@@ -249,6 +252,8 @@ pub struct ConditionResult {
     pub axis: Option<usize>,
     /// Fraction of the maneuver's maximum requested.
     pub fraction: f64,
+    /// The variant (`full`, `stroke_only`, `deviation_only`, `rotation_only`).
+    pub variant: String,
     /// Target F*/M* on the axis after rig-limit reduction (seed units, §9.1).
     pub target: f64,
     /// Scale applied to the deviation by the rig-limit check (1 = as requested).
@@ -264,6 +269,12 @@ pub struct ConditionResult {
     /// Why the measurement is excluded (its window, or the baseline's, has defective samples);
     /// `measured_star` is then NaN.
     pub excluded: Option<String>,
+    /// The run's time base (robot frequency, Reynolds mismatch, ratios used), the same for
+    /// every condition of a sweep.
+    pub time_base: Option<time_base::TimeBase>,
+    /// Tracking error and periodicity of the executed motion over the window
+    /// ([`tracking`]); `None` without recorded joint states.
+    pub tracking: Option<tracking::Tracking>,
     /// Static load and drift taken out of the measurement (`robot_mean` and `measured_star`
     /// are after them).
     pub corrections: corrections::Corrections,
@@ -278,6 +289,8 @@ pub struct ConditionInput {
     pub maneuver: Option<Maneuver>,
     /// Fraction of the maximum requested.
     pub fraction: f64,
+    /// The variant.
+    pub variant: String,
     /// Target on the axis after limit scaling (seed units).
     pub target: f64,
     /// Applied deviation scale.
@@ -323,6 +336,7 @@ pub fn analyse(
                 maneuver: c.maneuver.map(|m| m.name().to_string()),
                 axis: c.maneuver.map(|m| axis_index(m.axis())),
                 fraction: c.fraction,
+                variant: c.variant.clone(),
                 target: c.target,
                 applied_scale: c.applied_scale,
                 robot_mean: robot.to_array(),
@@ -334,6 +348,8 @@ pub fn analyse(
                 predicted_star: scales.star6(&(c.predicted_fly - base_pred)),
                 window: c.window,
                 excluded,
+                time_base: None,
+                tracking: None,
                 corrections: corrections::Corrections::default(),
             }
         })
@@ -365,9 +381,9 @@ pub fn render_markdown(results: &[ConditionResult], header: &[String]) -> String
         let _ = writeln!(s, "## {name}\n");
         let _ = writeln!(
             s,
-            "| × max | scale | target | axis meas | axis QS | meas/target | QS/target | off-axis meas (Fx Fy Fz Mx My Mz) |"
+            "| × max | variant | scale | target | axis meas | axis QS | meas/target | QS/target | off-axis meas (Fx Fy Fz Mx My Mz) |"
         );
-        let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---|");
+        let _ = writeln!(s, "|---:|---|---:|---:|---:|---:|---:|---:|---|");
         for r in rows {
             let Some(ax) = r.axis else { continue };
             let off: Vec<String> = (0..6)
@@ -382,51 +398,68 @@ pub fn render_markdown(results: &[ConditionResult], header: &[String]) -> String
             if let Some(why) = &r.excluded {
                 let _ = writeln!(
                     s,
-                    "| {:.2} | {:.3} | {:.3e} | excluded | {:.3e} | – | {:.2} | excluded: {why} |",
+                    "| {:.2} | {} | {:.3} | {:.3e} | excluded | {:.3e} | – | {} | excluded: {why} |",
                     r.fraction,
+                    r.variant,
                     r.applied_scale,
                     r.target,
                     r.predicted_star[ax],
-                    r.predicted_star[ax] / r.target,
+                    ratio(r.predicted_star[ax], r.target),
                 );
                 continue;
             }
             let _ = writeln!(
                 s,
-                "| {:.2} | {:.3} | {:.3e} | {:.3e} | {:.3e} | {:.2} | {:.2} | {} |",
+                "| {:.2} | {} | {:.3} | {:.3e} | {:.3e} | {:.3e} | {} | {} | {} |",
                 r.fraction,
+                r.variant,
                 r.applied_scale,
                 r.target,
                 r.measured_star[ax],
                 r.predicted_star[ax],
-                r.measured_star[ax] / r.target,
-                r.predicted_star[ax] / r.target,
+                ratio(r.measured_star[ax], r.target),
+                ratio(r.predicted_star[ax], r.target),
                 off.join(" ")
             );
         }
         let _ = writeln!(s);
     }
+    s.push_str(&tracking::render_markdown(results));
     s
+}
+
+/// `a / b` to two decimals, or `–` at a zero target (the 0 × max step), where the ratio has
+/// no meaning.
+fn ratio(a: f64, b: f64) -> String {
+    if b == 0.0 || !(a / b).is_finite() {
+        "–".into()
+    } else {
+        format!("{:.2}", a / b)
+    }
 }
 
 /// The results as CSV, one row per condition.
 pub fn render_csv(results: &[ConditionResult]) -> String {
-    let mut s = String::from("condition,maneuver,fraction,applied_scale,target");
+    let mut s = String::from("condition,maneuver,fraction,variant,applied_scale,target");
     for p in ["robot", "meas", "qs"] {
         for a in AXES {
             let _ = write!(s, ",{p}_{a}");
         }
     }
     s.push_str(",samples,sensor_saturated,actuator_limited,held,excluded");
+    s.push_str(tracking::CSV_HEADER);
     s.push_str(&corrections::Corrections::csv_header());
+    s.push(',');
+    s.push_str(time_base::TimeBase::CSV_HEADER);
     s.push('\n');
     for r in results {
         let _ = write!(
             s,
-            "{},{},{},{},{:e}",
+            "{},{},{},{},{},{:e}",
             r.name,
             r.maneuver.as_deref().unwrap_or(""),
             r.fraction,
+            r.variant,
             r.applied_scale,
             r.target
         );
@@ -439,16 +472,19 @@ pub fn render_csv(results: &[ConditionResult]) -> String {
             let _ = write!(s, ",{v:e}");
         }
         let w = &r.window;
-        let _ = writeln!(
+        let _ = write!(
             s,
-            ",{},{},{},{},{}{}",
+            ",{},{},{},{},{}{}{},",
             w.samples,
             w.sensor_saturated,
             w.actuator_limited,
             w.held,
             r.excluded.as_deref().unwrap_or("").replace(',', ";"),
+            tracking::csv_fields(r.tracking.as_ref()),
             r.corrections.csv_row()
         );
+        let tb = r.time_base.as_ref().map(time_base::TimeBase::csv_fields);
+        let _ = writeln!(s, "{}", tb.unwrap_or_else(|| ",".repeat(7)));
     }
     s
 }
@@ -622,6 +658,7 @@ mod tests {
             name: name.into(),
             maneuver: m,
             fraction: 0.5,
+            variant: "full".into(),
             target: -1e-4,
             applied_scale: 1.0,
             window: Window {

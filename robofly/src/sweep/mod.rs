@@ -10,6 +10,7 @@
 //! and report of every complete condition — also after an error or a signal).
 
 pub mod config;
+pub mod decompose;
 pub mod schedule;
 
 pub use config::{Condition, LIMIT_MARGIN_DEG, SweepConfig, describe_maneuver};
@@ -23,11 +24,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::Context as _;
 use kinematics::maneuver::RigLimits;
 use kinematics::nondim::NondimScales;
-use kinematics::quasi_steady::{BodyMotion, QsConfig, QsModel};
+use kinematics::quasi_steady::{BodyMotion, QsModel};
 use kinematics::wingbeat::Wing;
-use scaling::{Reynolds, Scale, ScalingPair};
+use scaling::ScalingPair;
 
 use crate::analysis::static_load::{PoseRecord, StaticLoadMode};
+use crate::analysis::time_base::{self, TimeBase};
 use crate::analysis::{self, ConditionInput, ConditionResult, SensorToStroke};
 use crate::controller::{
     self, Controller, RigMotorMap, SafetyLimits, Segment, SegmentTrajectory, StreamConfig,
@@ -55,8 +57,11 @@ pub struct SweepPlan {
     pub fly_frequency_hz: f64,
     /// Robot wingbeat frequency (Hz).
     pub robot_frequency_hz: f64,
-    /// Fly ↔ robot scaling at the robot frequency.
+    /// Fly ↔ robot scaling at the robot frequency: the rig's wing and fluid against the fly of
+    /// the prediction.
     pub pair: ScalingPair,
+    /// The robot frequency's source, the Reynolds mismatch and the ratios (reported).
+    pub time_base: TimeBase,
 }
 
 /// File names of a run folder.
@@ -67,6 +72,8 @@ pub mod files {
     pub const RIG: &str = "rig.toml";
     /// The rosbag2 folder.
     pub const BAG: &str = "bag";
+    /// The truth-term decomposition (built-in simulated rig only).
+    pub const DECOMPOSITION_CSV: &str = "decomposition.csv";
 }
 
 impl SweepPlan {
@@ -130,15 +137,30 @@ impl SweepPlan {
         // The baseline repeated around every block of maneuver conditions (drift brackets).
         let conditions = bracket_with_baselines(cfg.conditions(limits)?, cfg.drift_block);
         let fly_f = conditions[0].wingbeat.frequency_hz;
-        let pair = ScalingPair::new(
-            Scale::SEED_FLY.with_frequency_hz(fly_f)?,
-            Scale::SEED_ROBOFLY,
-        )?;
-        let robot_f = match cfg.robot_frequency_hz {
+        // The robot side of the pair is the rig's own wing and fluid.
+        let (freq_source, given) = cfg.robot_frequency_source();
+        let pair = time_base::rig_pair(
+            &rig,
+            fly_f,
+            given.unwrap_or(config::DEFAULT_ROBOT_FREQUENCY_HZ),
+        )
+        .context("scaling the rig's [wing] and [fluid] against the fly")?;
+        let robot_f = match given {
             Some(f) => f,
-            None => pair.matched_robot_frequency_hz(Reynolds::SecondMoment)?,
+            None => {
+                let f = pair.matched_robot_frequency_hz(time_base::REYNOLDS)?;
+                anyhow::ensure!(
+                    (config::MIN_ROBOT_FREQUENCY_HZ..=config::MAX_ROBOT_FREQUENCY_HZ).contains(&f),
+                    "robot_frequency = \"matched\": the Reynolds-matched frequency of this rig's \
+                     wing and fluid is {f} Hz, outside [{}, {}] Hz",
+                    config::MIN_ROBOT_FREQUENCY_HZ,
+                    config::MAX_ROBOT_FREQUENCY_HZ
+                );
+                f
+            }
         };
         let pair = pair.with_robot_frequency(robot_f)?;
+        let time_base = TimeBase::new(&pair, freq_source)?;
         let schedule = schedule(&cfg, &conditions, robot_f);
         Ok(SweepPlan {
             cfg,
@@ -149,6 +171,7 @@ impl SweepPlan {
             fly_frequency_hz: fly_f,
             robot_frequency_hz: robot_f,
             pair,
+            time_base,
         })
     }
 
@@ -227,6 +250,8 @@ pub struct SweepOutcome {
     pub total: usize,
     /// Robot frequency used (Hz).
     pub robot_frequency_hz: f64,
+    /// The time base: frequency source, Reynolds mismatch, ratios.
+    pub time_base: TimeBase,
     /// Look-ahead underruns and other latched rig faults.
     pub underruns: u64,
     /// Wrench samples recorded.
@@ -261,6 +286,30 @@ pub struct SweepRun {
     topics: crate::topics::Topics,
     /// Conditions already complete in the bag (from an earlier, interrupted run).
     done_before: Vec<usize>,
+    /// Told of every completed condition (progress display); default: one line on stderr.
+    on_condition: Option<OnCondition>,
+}
+
+/// What [`SweepRun::on_condition`] installs.
+type OnCondition = Box<dyn FnMut(&ConditionDone)>;
+
+/// A condition the rig has completed (for progress displays).
+#[derive(Debug, Clone)]
+pub struct ConditionDone {
+    /// Condition index in the sweep.
+    pub index: usize,
+    /// Conditions of the sweep.
+    pub total: usize,
+    /// Condition name.
+    pub name: String,
+    /// Setpoints streamed.
+    pub setpoints: u64,
+    /// F/T samples recorded.
+    pub samples: u64,
+    /// Wingbeats of the condition.
+    pub wingbeats: usize,
+    /// Rig time of the segment (s).
+    pub rig_s: f64,
 }
 
 impl SweepRun {
@@ -293,6 +342,7 @@ impl SweepRun {
             external_rig: false,
             topics: crate::topics::Topics::default(),
             done_before: Vec::new(),
+            on_condition: None,
         })
     }
 
@@ -314,6 +364,7 @@ impl SweepRun {
             external_rig: false,
             topics: crate::topics::Topics::default(),
             done_before,
+            on_condition: None,
         })
     }
 
@@ -339,6 +390,11 @@ impl SweepRun {
         self.topics = topics;
         self.external_rig = true;
         Ok(())
+    }
+
+    /// Call `f` for every completed condition instead of printing a line on stderr.
+    pub fn on_condition(&mut self, f: impl FnMut(&ConditionDone) + 'static) {
+        self.on_condition = Some(Box::new(f));
     }
 
     /// The conditions still to run.
@@ -429,6 +485,7 @@ impl SweepRun {
             rig_ids = Some(rx);
         }
         let bag = self.bag.as_mut().expect("the bag is open until finish");
+        let on_condition = &mut self.on_condition;
         let map = RigMotorMap(rig_model::motor_map::MotorMap::new(&plan.rig));
         let pending: Vec<usize> = (0..plan.conditions.len())
             .filter(|i| !self.done_before.contains(i))
@@ -479,14 +536,26 @@ impl SweepRun {
                 checkpoint(bag)?;
                 ex.completed.push(i);
                 tracing::info!(condition = %s.name, setpoints = rep.setpoints, "condition done");
-                progress!(
-                    "[{}/{}] {} — {} setpoints, {} samples",
-                    i + 1,
-                    plan.conditions.len(),
-                    s.name,
-                    rep.setpoints,
-                    rep.batch_samples
-                );
+                let done = ConditionDone {
+                    index: i,
+                    total: plan.conditions.len(),
+                    name: s.name.clone(),
+                    setpoints: rep.setpoints,
+                    samples: rep.batch_samples,
+                    wingbeats: plan.cfg.wingbeats,
+                    rig_s: (rep.end_ns - rep.start_ns) as f64 * 1e-9,
+                };
+                match on_condition.as_mut() {
+                    Some(f) => f(&done),
+                    None => progress!(
+                        "[{}/{}] {} — {} setpoints, {} samples",
+                        i + 1,
+                        done.total,
+                        done.name,
+                        done.setpoints,
+                        done.samples
+                    ),
+                }
             }
             Ok(())
         })();
@@ -557,6 +626,11 @@ impl SweepRun {
             .collect();
         let n_samples: usize = by_file.iter().map(Vec::len).sum();
         let recorded: Vec<(usize, Recorded)> = complete.iter().map(|i| (*i, files[i])).collect();
+        let joints = analysis::tracking::read_joints_by_file(
+            &bag_dir,
+            &self.topics.joint_setpoints,
+            &self.topics.joint_states,
+        )?;
         let static_mode =
             StaticLoadMode::from_key(&plan.cfg.static_load).map_err(anyhow::Error::msg)?;
         let poses = match static_mode {
@@ -572,7 +646,7 @@ impl SweepRun {
             )?,
             StaticLoadMode::None => PoseRecord::default(),
         };
-        let results = analyse(plan, &recorded, &by_file, &poses)?;
+        let results = analyse(plan, &recorded, &by_file, &joints, &poses)?;
         let partial = complete.len() < plan.conditions.len();
         let mut header = vec![
             format!("sweep `{}` from {}", plan.cfg.name, plan.source),
@@ -586,6 +660,7 @@ impl SweepRun {
                 plan.pair.force_ratio(),
                 plan.pair.moment_ratio()
             ),
+            format!("time base: {}", plan.time_base.summary()),
             format!(
                 "{} wingbeats per condition, the first {} discarded; recording: {}",
                 plan.cfg.wingbeats,
@@ -630,8 +705,18 @@ impl SweepRun {
             ));
         }
         let out = &self.out_dir;
-        let report = analysis::render_markdown(&results, &header)
+        let mut report = analysis::render_markdown(&results, &header)
             + &analysis::corrections::render_drift_markdown(&results);
+        if !self.external_rig && !results.is_empty() {
+            // The built-in rig's truth, by replay (see `decompose`).
+            let d = decompose::decompose(plan, &recorded, &by_file, &results)?;
+            report.push('\n');
+            report.push_str(&decompose::render_markdown(&d, &results));
+            write_atomic(
+                &out.join(files::DECOMPOSITION_CSV),
+                decompose::render_csv(&d).as_bytes(),
+            )?;
+        }
         write_atomic(&out.join("report.md"), report.as_bytes())?;
         write_atomic(
             &out.join("results.csv"),
@@ -653,6 +738,7 @@ impl SweepRun {
             results,
             total: plan.conditions.len(),
             robot_frequency_hz: plan.robot_frequency_hz,
+            time_base: plan.time_base,
             underruns: ex.rig.underruns,
             samples: n_samples,
             disturbances: ex.disturbances,
@@ -669,7 +755,7 @@ fn unix_s() -> u64 {
 }
 
 /// Analyse the complete conditions of `plan` (index and record) from the recorded samples
-/// (per bag file, in time order), each over the window its record names. With
+/// and joints (per bag file, in time order), each over the window its record names. With
 /// `static_load = "model"` the wings' static load at the recorded joint angles (`poses`) is
 /// taken out of every sample first; with `drift_block > 0` the baseline's drift between its
 /// repeats is taken out of the means (`analysis::drift`).
@@ -677,13 +763,15 @@ pub fn analyse(
     plan: &SweepPlan,
     complete: &[(usize, Recorded)],
     by_file: &[Vec<analysis::Sample>],
+    joints: &[analysis::tracking::RecordedJoints],
     poses: &PoseRecord,
 ) -> anyhow::Result<Vec<ConditionResult>> {
     use analysis::corrections::Corrections;
     use analysis::drift::{DriftPoint, linear_drift};
     use analysis::static_load::{self as sl, StaticModel};
     let dt_ns = (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64;
-    let qs = QsModel::new(QsConfig::fly_horizontal_stroke_plane())?;
+    // The fly of the prediction has the rig's joint spacing relative to the wing length.
+    let qs = QsModel::new(time_base::fly_prediction_config(&plan.rig, &plan.pair))?;
     let n_qs = 1000;
     let mode = StaticLoadMode::from_key(&plan.cfg.static_load).map_err(anyhow::Error::msg)?;
     let model = match mode {
@@ -758,6 +846,7 @@ pub fn analyse(
             name: c.name.clone(),
             maneuver: c.maneuver,
             fraction: c.fraction,
+            variant: c.variant.clone(),
             target: c.target,
             applied_scale: c.applied_scale,
             window,
@@ -833,6 +922,17 @@ pub fn analyse(
         if let (None, Some(why)) = (&r.excluded, extra) {
             r.excluded = Some(why);
             r.measured_star = [f64::NAN; 6];
+        }
+    }
+    let momentum = rig_model::WingMomentum::new(&plan.rig)?;
+    let none = analysis::tracking::RecordedJoints::default();
+    for (r, &(_, rec)) in results.iter_mut().zip(complete) {
+        r.time_base = Some(plan.time_base);
+        let (from, to) = rec.window_ns;
+        let file = joints.get(rec.file_index).unwrap_or(&none);
+        match analysis::tracking::track(&r.name, file, from, to, dt_ns, &momentum) {
+            Ok(t) => r.tracking = Some(t),
+            Err(e) => tracing::warn!("{e}"),
         }
     }
     Ok(results)
@@ -963,12 +1063,32 @@ pub fn complete_conditions(bag_dir: &Path) -> anyhow::Result<BTreeMap<usize, Rec
 }
 
 /// Repair a bag folder a kill left unfinished, open it for appending (a new file), and list
-/// its complete conditions.
+/// its complete conditions. Their records must name the plan's robot frequency (a folder
+/// whose conditions ran at another one — a run from before 0.26 Hz became the default — is
+/// refused, never analysed with one ratio for two frequencies) and sit where the plan puts
+/// them.
 fn open_for_resume(bag_dir: &Path, plan: &SweepPlan) -> anyhow::Result<(BagWriter, Vec<usize>)> {
+    let robot_frequency_hz = plan.robot_frequency_hz;
     let report = crate::record::repair_bag(bag_dir)
         .with_context(|| format!("repairing {}", bag_dir.display()))?;
     if report.changed() {
         progress!("{report}");
+    }
+    for m in crate::record::BagReader::open(bag_dir)?.metadata()? {
+        let ran = m.entries.get("robot_frequency_hz");
+        if m.name.starts_with("condition/")
+            && let Some(f) = ran.and_then(|v| v.parse::<f64>().ok())
+            && f != robot_frequency_hz
+        {
+            anyhow::bail!(
+                "{}: {} ran at {f} Hz, but the run folder's sweep.toml now gives \
+                 {robot_frequency_hz} Hz (the default is {} Hz; add robot_frequency_hz = {f} to \
+                 its sweep.toml to resume at the recorded frequency)",
+                bag_dir.display(),
+                m.name,
+                config::DEFAULT_ROBOT_FREQUENCY_HZ
+            );
+        }
     }
     check_records_match(bag_dir, plan)?;
     let done = complete_conditions(bag_dir)?.into_keys().collect();
