@@ -718,7 +718,8 @@ mod tests {
         )
         .unwrap();
         let run = SweepRun::resume(dir.path()).expect("resumes");
-        assert_eq!(run.pending(), vec![1]);
+        // fz_up and the baseline's repeat that closes its drift block.
+        assert_eq!(run.pending(), vec![1, 2]);
     }
 
     /// 0.26 Hz unless the sweep says otherwise; "matched" is one key away; bad or conflicting

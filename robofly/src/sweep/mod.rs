@@ -1050,12 +1050,19 @@ pub fn complete_conditions(bag_dir: &Path) -> anyhow::Result<BTreeMap<usize, Rec
                 .and_then(|v| v.parse().ok())
                 .with_context(|| format!("{}: record {} lacks {k}", bag_dir.display(), m.name))
         };
+        let window_ns = (get("average_from_ns")?, get("average_to_ns")?);
+        // Every sweep writes the segment's bounds; a record without them (written by hand)
+        // stands for its window.
+        let segment_ns = (
+            get("start_ns").unwrap_or(window_ns.0),
+            get("end_ns").unwrap_or(window_ns.1),
+        );
         out.insert(
             i,
             Recorded {
                 file_index: m.file_index,
-                window_ns: (get("average_from_ns")?, get("average_to_ns")?),
-                segment_ns: (get("start_ns")?, get("end_ns")?),
+                window_ns,
+                segment_ns,
             },
         );
     }
