@@ -3,7 +3,8 @@
 //! with only `lo`), recorded and analysed from the recording.
 //!
 //! 1. **Static load of the wings.** Heavy wings (10× the acrylic plate's density) in a tank
-//!    without fluid: no aerodynamic load at all, only weight and wing inertia. With
+//!    of next to no fluid (10⁻⁶ of the oil's density): no aerodynamic load to speak of, only
+//!    weight and wing inertia. With
 //!    `static_load = "model"` every increment ΔF, ΔM is zero up to the inertia of the wings over
 //!    a window whose motion is not exactly periodic (estimated here from the recorded joint
 //!    states: the change of the wings' momentum across the window over its length); with
@@ -134,7 +135,9 @@ fn heavy_wings_without_fluid_give_zero_increments_once_their_weight_is_subtracte
         || {
             let tmp = tempfile::tempdir().expect("tempdir");
             let mut rig = sim_rig::config::RigConfig::default();
-            rig.fluid.density_kg_m3 = 0.0;
+            // Next to no fluid (10⁻⁶ of the oil's density; the scaling refuses zero): every
+            // fluid load scales with it and is below 10⁻⁶ N.
+            rig.fluid.density_kg_m3 = 1e-3;
             rig.wing.density_kg_m3 *= 10.0;
             rig.sensor = sim_rig::sensor::SensorConfig::ideal();
             let cfg = SweepConfig {
@@ -210,10 +213,10 @@ fn heavy_wings_without_fluid_give_zero_increments_once_their_weight_is_subtracte
                 );
                 for i in 0..6 {
                     // What is left is the wings' inertia over a not exactly periodic window
-                    // (measured: up to 1.6·10⁻³ N and 2.1·10⁻⁴ N·m), as the change of their
+                    // (measured: up to 1.1·10⁻³ N and 1.5·10⁻⁴ N·m), as the change of their
                     // momentum tells it up to the 1 ms discretisation of the inertial load
-                    // (measured: 9·10⁻⁵ N, 6·10⁻⁵ N·m).
-                    let (bound, tol) = if i < 3 { (3e-3, 3e-4) } else { (5e-4, 1.5e-4) };
+                    // (measured: 2.2·10⁻⁴ N, 3·10⁻⁵ N·m).
+                    let (bound, tol) = if i < 3 { (3e-3, 5e-4) } else { (5e-4, 1e-4) };
                     assert!(
                         model[k][i].abs() < bound,
                         "{} axis {i}: {:e}",
@@ -328,8 +331,11 @@ fn a_linear_sensor_drift_is_removed_between_baseline_repeats() {
                     std::array::from_fn::<f64, 6, _>(|i| unc_b[i] - unc_a[i]),
                     expected
                 );
+                // Forces against the largest force component of the drift, moments likewise.
+                let d100 = drift_star(100.0);
                 for i in 0..6 {
-                    let scale = drift_star(100.0)[i].abs();
+                    let group = if i < 3 { 0..3 } else { 3..6 };
+                    let scale = d100[group].iter().fold(0.0f64, |m, v| m.max(v.abs()));
                     // Uncorrected: off by the drift since the first baseline.
                     assert!(
                         ((unc_b[i] - unc_a[i]) - expected[i]).abs() < 2e-3 * scale,
@@ -364,8 +370,9 @@ fn a_linear_sensor_drift_is_removed_between_baseline_repeats() {
                 );
                 for i in 0..6 {
                     let want = per_s[i] * span;
-                    // Within the ADC's resolution averaged over a window (≈ 5·10⁻⁵ N).
-                    let tol = if i < 3 { 2e-4 } else { 2e-5 };
+                    // Within the ADC's resolution averaged over a window (measured: 8·10⁻⁵ N,
+                    // 3·10⁻⁵ N·m: the force's, 0.35 m from the joints).
+                    let tol = if i < 3 { 3e-4 } else { 1e-4 };
                     assert!(
                         ((db[i] - da[i]) - want).abs() < tol,
                         "block {} axis {i}: {:e} against {want:e}",

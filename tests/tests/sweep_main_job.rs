@@ -83,7 +83,13 @@ fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
             let executed: Vec<Loads> = (0..plan_copy.conditions.len())
                 .map(|i| rig_qs_of_quantised_motion(&plan_copy, i))
                 .collect();
-            for (i, r) in o.results.iter().enumerate().skip(1) {
+            // The maneuvers (the baseline's closing repeat has no axis of its own).
+            for (i, r) in o
+                .results
+                .iter()
+                .enumerate()
+                .filter(|(_, r)| r.maneuver.is_some())
+            {
                 let d = executed[i] - executed[0];
                 let fly = Loads {
                     force_n: d.force_n / tb.force_ratio,
