@@ -21,7 +21,8 @@ fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-/// A short sweep: the baseline and `maneuvers` at full strength, 3 wingbeats each.
+/// A short sweep: the baseline, `maneuvers` at full strength and the baseline again, 3
+/// wingbeats each.
 fn sweep_file(dir: &Path, name: &str, maneuvers: &str) -> PathBuf {
     let rig = repo().join("config/rig/robofly.toml");
     let text = format!(
