@@ -322,6 +322,26 @@ mod tests {
         assert_eq!(back.faults, c.faults);
     }
 
+    /// What a run folder's `rig.toml` holds is the rig that ran: the validation rig (every
+    /// optional part of the transducer off) reads back as itself, not with the default filter,
+    /// mount resonance and ADC that a missing key means. `true` is refused with its key named.
+    #[test]
+    fn the_ideal_rig_round_trips_through_toml() {
+        let c = RigConfig::ideal_quasi_steady();
+        let text = c.to_toml_string().unwrap();
+        let back = RigConfig::from_toml_str(&text, "x.toml").unwrap();
+        assert_eq!(back.sensor, c.sensor, "{text}");
+        assert_eq!(back.sensor.anti_alias, None);
+        assert_eq!(back.sensor.mount_resonance, None);
+        assert_eq!(back.sensor.adc, None);
+        let on = RigConfig::from_toml_str("[sensor]\nadc = true\n", "rig.toml").unwrap_err();
+        let m = on.to_string();
+        assert!(m.contains("rig.toml") && m.contains("adc"), "{m}");
+        let dflt = RigConfig::default();
+        let back = RigConfig::from_toml_str(&dflt.to_toml_string().unwrap(), "x").unwrap();
+        assert_eq!(back.sensor, dflt.sensor);
+    }
+
     #[test]
     fn degrees_convert_at_the_edge() {
         let c = RigConfig::from_toml_str("[geometry]\nstroke_limit_deg = 45.0\n", "x").unwrap();

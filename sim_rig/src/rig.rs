@@ -88,6 +88,10 @@ pub struct Rig {
     servos: PerWing<[Servo; 2]>,
     sensor: ForceTorqueSensor,
     t_s: f64,
+    /// The clock as `base + n · dt` while the step length stays the same: a running sum of
+    /// `dt` drifts by rounding (≈ 10⁻¹² s after 10⁴ steps of 1 ms), enough to move a sample
+    /// instant of the transducer past the end of the step it belongs to.
+    clock: StepClock,
     /// Ideal actuators: previous commanded angles and rates.
     ideal_prev: Option<PerWing<[[f64; 2]; 3]>>,
     /// External torque on each wing about its +φ axis at the last step (N·m).
@@ -148,6 +152,7 @@ impl Rig {
             servos,
             sensor,
             t_s: 0.0,
+            clock: StepClock::default(),
             ideal_prev: None,
             stroke_torque: PerWing::default(),
             last_pose: PerWing::from_fn(|w| wing_pose(w, &WingState::default())),
@@ -210,7 +215,7 @@ impl Rig {
             return Err(RigError::BadStep { dt_s });
         }
         let t0 = self.t_s;
-        let t1 = t0 + dt_s;
+        let t1 = self.clock.peek(dt_s);
         // Lost-steps faults due in this step.
         for (i, f) in self.cfg.faults.iter().enumerate() {
             if let ActuatorFault::LostSteps { at_s, wing, steps } = f {
@@ -381,7 +386,7 @@ impl Rig {
         dt_s: f64,
     ) -> Measurements {
         let truth = self.truth(&actual, dt_s);
-        self.t_s += dt_s;
+        self.t_s = self.clock.advance(dt_s);
         let sensor = self
             .sensor
             .step(truth.total_sensor.to_array(), self.t_s, dt_s);
@@ -394,6 +399,43 @@ impl Rig {
             sensor,
             truth,
         }
+    }
+}
+
+/// Simulated time after steps of length `dt`: `base + n · dt` for the current run of equal
+/// steps, so that after n steps of 1 ms the clock is n ms to one rounding, not n roundings.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct StepClock {
+    base_s: f64,
+    dt_s: f64,
+    n: u64,
+}
+
+impl StepClock {
+    /// The time after one more step of `dt_s`, without taking it.
+    fn peek(&self, dt_s: f64) -> f64 {
+        if dt_s == self.dt_s {
+            self.base_s + (self.n + 1) as f64 * dt_s
+        } else {
+            self.now() + dt_s
+        }
+    }
+
+    /// Take a step of `dt_s` and return the new time.
+    fn advance(&mut self, dt_s: f64) -> f64 {
+        if dt_s != self.dt_s {
+            *self = StepClock {
+                base_s: self.now(),
+                dt_s,
+                n: 0,
+            };
+        }
+        self.n += 1;
+        self.now()
+    }
+
+    fn now(&self) -> f64 {
+        self.base_s + self.n as f64 * self.dt_s
     }
 }
 
@@ -446,6 +488,35 @@ mod tests {
                     "{i}: {got:?} vs {expect:?}"
                 );
             }
+        }
+    }
+
+    /// With the transducer sampling at the control rate, every step delivers the sample of its
+    /// own end: the ideal transducer's output is that step's wrench, on each of 60 000 steps
+    /// (a sweep segment's length). With the clock kept as a running sum of 1 ms steps the
+    /// rounding moved a sample instant past its step's end within the first 10⁴ steps: that
+    /// step delivered nothing and every later sample came one step late.
+    #[test]
+    fn the_ideal_transducer_delivers_each_steps_own_wrench() {
+        let mut cfg = RigConfig::ideal_quasi_steady();
+        cfg.sensor = SensorConfig::ideal();
+        let mut rig = Rig::new(cfg, 1).unwrap();
+        let wb = wb();
+        let dt = 1e-3;
+        for k in 1..=60_000u32 {
+            let t = f64::from(k) * dt;
+            let m = rig.step_joints(&joints(&wb, t), dt).unwrap();
+            let got = m.sensor.as_ref().map(|s| s.wrench);
+            let want = m.truth.total_sensor.to_array();
+            let scale = want.iter().map(|v| v.abs()).fold(1e-12, f64::max);
+            let Some(got) = got else {
+                panic!("step {k}: no sample")
+            };
+            for i in 0..6 {
+                // To the rounding of the gauge and calibration matrices.
+                assert!((got[i] - want[i]).abs() <= 1e-11 * scale, "step {k} axis {i}: {got:?} {want:?}");
+            }
+            assert_eq!(rig.time_s(), f64::from(k) * dt, "step {k}");
         }
     }
 

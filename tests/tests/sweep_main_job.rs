@@ -187,12 +187,13 @@ fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
                     .position(|c| *c == f[1])
                     .expect("component");
                 let meas = r.measured_star[comp];
-                // What the ideal transducer adds is its sampling of the 1 kHz steps (the
-                // sample instants against the step ends): < 1e-3 of the condition's largest
-                // increment.
+                // The ideal transducer's output is its input to rounding (measured: 6·10⁻¹⁴ of
+                // the condition's largest increment). Before the rig file kept `false` for the
+                // parts of the transducer that are off, the folder's `rig.toml` brought back the
+                // default anti-alias filter and mount resonance: 1.6·10⁻³.
                 let scale = r.measured_star.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
                 assert!(
-                    (v[0] - meas).abs() <= 1e-3 * scale,
+                    (v[0] - meas).abs() <= 1e-9 * scale,
                     "QS term {} against measured {meas:e} (largest {scale:e}): {line}",
                     v[0]
                 );

@@ -21,16 +21,21 @@ pub struct SensorConfig {
     pub channel_skew_s: f64,
     /// Calibration matrix and rated ranges; `None` = [`Calibration::default`].
     pub calibration: Option<Calibration>,
-    /// Analog anti-alias low-pass on each gauge channel; `None` = none.
+    /// Analog anti-alias low-pass on each gauge channel; `None` (`false` in a file) = none.
+    #[serde(with = "super::off_or_table")]
     pub anti_alias: Option<LowPassConfig>,
-    /// Mount resonance between the loaded plate and the transducer; `None` = rigid mount.
+    /// Mount resonance between the loaded plate and the transducer; `None` (`false` in a
+    /// file) = rigid mount.
+    #[serde(with = "super::off_or_table")]
     pub mount_resonance: Option<ResonanceConfig>,
     /// White measurement noise, standard deviation per output axis per sample:
     /// Fx, Fy, Fz (N), Tx, Ty, Tz (N·m).
     pub noise_std: [f64; 6],
     /// Offsets and drift of the gauge bridges (in output-axis units).
     pub bias: BiasConfig,
-    /// Analog-to-digital converter; `None` = ideal (no quantisation, no range limit).
+    /// Analog-to-digital converter; `None` (`false` in a file) = ideal (no quantisation, no
+    /// range limit).
+    #[serde(with = "super::off_or_table")]
     pub adc: Option<AdcConfig>,
     /// Injected faults.
     pub faults: Vec<Fault>,

@@ -48,6 +48,7 @@
 pub mod calibration;
 pub mod config;
 mod filter;
+mod off_or_table;
 
 use std::collections::VecDeque;
 
