@@ -514,7 +514,10 @@ mod tests {
             };
             for i in 0..6 {
                 // To the rounding of the gauge and calibration matrices.
-                assert!((got[i] - want[i]).abs() <= 1e-11 * scale, "step {k} axis {i}: {got:?} {want:?}");
+                assert!(
+                    (got[i] - want[i]).abs() <= 1e-11 * scale,
+                    "step {k} axis {i}: {got:?} {want:?}"
+                );
             }
             assert_eq!(rig.time_s(), f64::from(k) * dt, "step {k}");
         }

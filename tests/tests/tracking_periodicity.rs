@@ -58,6 +58,9 @@ fn sweep(rig: RigConfig, out: &Path) -> SweepOutcome {
         discard: 1,
         blend_s: 2.0,
         blend_out_s: 1.0,
+        // The baseline and the maneuver: no closing baseline repeat (drift is not this
+        // test's subject).
+        drift_block: 0,
         ..SweepConfig::default()
     };
     let plan = SweepPlan::from_parts(cfg, rig, "tracking test".into()).expect("plan");
