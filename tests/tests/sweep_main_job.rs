@@ -77,8 +77,9 @@ fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
             // joint's rate the ramp from the previous command, as `sim_rig` reports them),
             // scaled to the fly with the pair's ratios, equal the measurement on all six axes —
             // moments about the joint midpoint in the stroke-plane frame, roll and yaw included —
-            // within 0.5 % of the maneuver's own value (0.35 % found: the rig's left and right
-            // commands quantise a little differently, which this emulation does not).
+            // to rounding (measured: 1.3·10⁻¹³ of the maneuver's own value; 0.35 % while the run
+            // folder's rig file brought back the default transducer filters, see
+            // sim_rig::config `the_ideal_rig_round_trips_through_toml`).
             let nondim = NondimScales::fly(plan_copy.fly_frequency_hz);
             let executed: Vec<Loads> = (0..plan_copy.conditions.len())
                 .map(|i| rig_qs_of_quantised_motion(&plan_copy, i))
@@ -99,7 +100,7 @@ fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
                 let scale = expected[r.axis.expect("axis")].abs();
                 for (k, (meas, qs)) in r.measured_star.iter().zip(expected).enumerate() {
                     assert!(
-                        (meas - qs).abs() < 5e-3 * scale,
+                        (meas - qs).abs() < 1e-9 * scale,
                         "{} component {k}: measured {meas:e} against the rig's QS of its motion {qs:e}",
                         r.name
                     );
