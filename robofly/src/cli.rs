@@ -170,6 +170,9 @@ pub enum Command {
     Rig(RigArgs),
     /// Inspect or repair a recording (rosbag2 folder).
     Bag(BagArgs),
+    /// Combine the run folders of a sharded sweep (`sweep --shard I/N`) into one and report it
+    /// as the unsharded sweep.
+    Merge(MergeArgs),
 }
 
 /// `robofly bag`.
@@ -237,6 +240,22 @@ pub struct SweepArgs {
     /// with the run's own saved definition (`DIR/sweep.toml`, `DIR/rig.toml`).
     #[arg(long, value_name = "DIR", conflicts_with = "out")]
     pub resume: Option<PathBuf>,
+    /// Run only the I-th of N deterministic slices of the conditions (condition i belongs to
+    /// shard i mod N + 1); combine the shards' folders with `robofly merge`.
+    #[arg(long, value_name = "I/N", conflicts_with = "resume")]
+    pub shard: Option<crate::sweep::Shard>,
+}
+
+/// `robofly merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The shards' run folders (`robofly sweep --shard I/N --out DIR`), all of one sweep.
+    #[arg(required = true, num_args = 1..)]
+    pub shards: Vec<PathBuf>,
+    /// The merged run folder (must not exist, or be empty): one bag holding the shards' files,
+    /// and the report of the whole sweep.
+    #[arg(long, short)]
+    pub out: PathBuf,
 }
 
 /// Transport of a standalone rig node.

@@ -108,6 +108,7 @@ fn in_process_sweep(sweep: &Path, out: &Path) {
         quiet: false,
         namespace: "/robofly".to_string(),
         resume: None,
+        shard: None,
     };
     robofly::commands::sweep::run(&args).expect("in-process sweep");
 }

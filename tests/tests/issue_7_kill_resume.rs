@@ -53,6 +53,7 @@ fn child_main() -> bool {
         quiet: false,
         namespace: "/robofly".to_string(),
         resume: opt(parts[2]),
+        shard: None,
     };
     let code = match robofly::commands::sweep::run(&args) {
         Ok(()) => 0,

@@ -24,5 +24,6 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Sweep(a) => sweep::run(&a),
         Command::Bag(a) => bag::run(&a),
         Command::Rig(a) => rig::run(&a),
+        Command::Merge(a) => sweep::merge(&a),
     }
 }

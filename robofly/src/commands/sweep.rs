@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use crate::cli::SweepArgs;
+use crate::cli::{MergeArgs, SweepArgs};
 use crate::sweep::{SweepPlan, SweepRun};
 use crate::transport::TransportKind;
 use crate::transport::ros2::NetworkConfig;
@@ -85,6 +85,9 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
     if args.external_rig {
         run.use_external_rig(&args.namespace)?;
     }
+    if let Some(sh) = args.shard {
+        run.set_shard(sh)?;
+    }
     let pending = run.pending().len();
     if !args.quiet {
         progress!(
@@ -101,28 +104,7 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
         bar.finish_and_clear();
     }
     let o = run.finish(ex)?;
-    let mut stdout = std::io::stdout().lock();
-    writeln!(
-        stdout,
-        "{}",
-        std::fs::read_to_string(o.out_dir.join("report.md"))?
-    )?;
-    writeln!(
-        stdout,
-        "sweep {}: {} of {} conditions, robot {:.4} Hz (Reynolds number {:.3} × the fly's, \
-         {:+.1} %; matched {:.4} Hz), {} wrench samples, {} rig faults → {}",
-        if o.is_clean() { "done" } else { "ended" },
-        o.results.len(),
-        o.total,
-        o.robot_frequency_hz,
-        o.time_base.reynolds_ratio,
-        100.0 * o.time_base.reynolds_mismatch(),
-        o.time_base.matched_frequency_hz,
-        o.samples,
-        o.underruns,
-        o.out_dir.display()
-    )?;
-    drop(stdout);
+    print_outcome(&o)?;
     if o.interrupted {
         return Err(SweepFailure::Interrupted {
             signal: signal.load(Ordering::Relaxed) as i32,
@@ -192,4 +174,45 @@ fn show_progress(
         b.inc(1);
     });
     Some(bar)
+}
+
+/// The report and the closing line on stdout.
+fn print_outcome(o: &crate::sweep::SweepOutcome) -> anyhow::Result<()> {
+    let mut stdout = std::io::stdout().lock();
+    writeln!(
+        stdout,
+        "{}",
+        std::fs::read_to_string(o.out_dir.join("report.md"))?
+    )?;
+    writeln!(
+        stdout,
+        "sweep {}: {} of {} conditions, robot {:.4} Hz (Reynolds number {:.3} × the fly's, \
+         {:+.1} %; matched {:.4} Hz), {} wrench samples, {} rig faults → {}",
+        if o.is_clean() { "done" } else { "ended" },
+        o.results.len(),
+        o.total,
+        o.robot_frequency_hz,
+        o.time_base.reynolds_ratio,
+        100.0 * o.time_base.reynolds_mismatch(),
+        o.time_base.matched_frequency_hz,
+        o.samples,
+        o.underruns,
+        o.out_dir.display()
+    )?;
+    Ok(())
+}
+
+/// Run `robofly merge`: the shards' folders into one run folder, analysed and reported as the
+/// unsharded sweep (nothing runs on a rig).
+pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
+    let run = SweepRun::merge(&args.shards, &args.out)?;
+    let o = run.finish(crate::sweep::Execution::default())?;
+    print_outcome(&o)?;
+    anyhow::ensure!(
+        o.results.len() == o.total,
+        "{} of {} conditions analysed",
+        o.results.len(),
+        o.total
+    );
+    Ok(())
 }

@@ -74,6 +74,55 @@ pub mod files {
     pub const BAG: &str = "bag";
     /// The truth-term decomposition (built-in simulated rig only).
     pub const DECOMPOSITION_CSV: &str = "decomposition.csv";
+    /// `I/N` when the folder holds one shard of a sweep (`robofly sweep --shard`).
+    pub const SHARD: &str = "shard";
+}
+
+/// The `index`-th (1-based) of `count` deterministic slices of a sweep's conditions: condition
+/// `i` belongs to shard `i mod count + 1`. Every condition's timeline and seeds come from the
+/// sweep alone, so a condition recorded in any shard is the one an unsharded run records.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// 1 ..= count.
+    pub index: usize,
+    /// Number of shards, ≥ 1.
+    pub count: usize,
+}
+
+impl Shard {
+    /// Whether condition `i` is in this shard.
+    pub fn contains(&self, i: usize) -> bool {
+        i % self.count + 1 == self.index
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(text: &str) -> Result<Self, String> {
+        let bad = || format!("`{text}`: a shard is I/N with 1 ≤ I ≤ N ≤ 100000, e.g. 2/4");
+        let (i, n) = text.trim().split_once('/').ok_or_else(bad)?;
+        let (index, count) = (
+            i.trim().parse::<usize>().map_err(|_| bad())?,
+            n.trim().parse::<usize>().map_err(|_| bad())?,
+        );
+        if index == 0 || index > count || count > 100_000 {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+/// The conditions of `n` still to run: not in `done`, and in `shard` if there is one.
+fn pending_of(n: usize, done: &[usize], shard: Option<Shard>) -> Vec<usize> {
+    (0..n)
+        .filter(|i| !done.contains(i) && shard.is_none_or(|s| s.contains(*i)))
+        .collect()
 }
 
 impl SweepPlan {
@@ -288,6 +337,8 @@ pub struct SweepRun {
     done_before: Vec<usize>,
     /// Told of every completed condition (progress display); default: one line on stderr.
     on_condition: Option<OnCondition>,
+    /// The slice of the conditions this folder runs (`--shard`); `None`: all.
+    shard: Option<Shard>,
 }
 
 /// What [`SweepRun::on_condition`] installs.
@@ -343,6 +394,7 @@ impl SweepRun {
             topics: crate::topics::Topics::default(),
             done_before: Vec::new(),
             on_condition: None,
+            shard: None,
         })
     }
 
@@ -357,6 +409,15 @@ impl SweepRun {
             .into_iter()
             .filter(|&i| i < plan.conditions.len())
             .collect();
+        let shard_file = out_dir.join(files::SHARD);
+        let shard = match std::fs::read_to_string(&shard_file) {
+            Ok(t) => Some(
+                t.parse::<Shard>()
+                    .map_err(|e| anyhow::anyhow!("{}: {e}", shard_file.display()))?,
+            ),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+            Err(e) => return Err(e).with_context(|| format!("reading {}", shard_file.display())),
+        };
         Ok(SweepRun {
             plan,
             out_dir: out_dir.to_path_buf(),
@@ -365,7 +426,108 @@ impl SweepRun {
             topics: crate::topics::Topics::default(),
             done_before,
             on_condition: None,
+            shard,
         })
+    }
+
+    /// Run only the conditions of `shard` (saved in the folder, so `--resume` keeps to it).
+    pub fn set_shard(&mut self, shard: Shard) -> anyhow::Result<()> {
+        let p = self.out_dir.join(files::SHARD);
+        std::fs::write(&p, format!("{shard}\n"))
+            .with_context(|| format!("writing {}", p.display()))?;
+        self.shard = Some(shard);
+        Ok(())
+    }
+
+    /// The shard this folder runs, if it is one.
+    pub fn shard(&self) -> Option<Shard> {
+        self.shard
+    }
+
+    /// Combine the folders of the shards of one sweep (`robofly sweep --shard I/N`) into the
+    /// new run folder `out_dir`: their bag files side by side in one bag, ready for
+    /// [`SweepRun::finish`], which analyses and reports as for an unsharded run. Every shard
+    /// must hold the same `sweep.toml` and `rig.toml`, no condition may be in two shards, and
+    /// together they must hold every condition.
+    pub fn merge(shards: &[PathBuf], out_dir: &Path) -> anyhow::Result<Self> {
+        let Some(first) = shards.first() else {
+            anyhow::bail!("merge needs at least one shard folder");
+        };
+        let read = |dir: &Path, name: &str| {
+            let p = dir.join(name);
+            std::fs::read(&p)
+                .with_context(|| format!("{} is not a sweep run folder", dir.display()))
+                .map(|b| (p, b))
+        };
+        let (_, sweep0) = read(first, files::SWEEP)?;
+        let (_, rig0) = read(first, files::RIG)?;
+        let mut owner: BTreeMap<usize, PathBuf> = BTreeMap::new();
+        for dir in shards {
+            for (name, want) in [(files::SWEEP, &sweep0), (files::RIG, &rig0)] {
+                let (p, got) = read(dir, name)?;
+                anyhow::ensure!(
+                    &got == want,
+                    "{} differs from {}: shards of one sweep have the same definition",
+                    p.display(),
+                    first.join(name).display()
+                );
+            }
+            for i in complete_conditions(&dir.join(files::BAG))?.into_keys() {
+                if let Some(other) = owner.insert(i, dir.clone()) {
+                    anyhow::bail!(
+                        "condition {i} is complete in both {} and {}",
+                        other.display(),
+                        dir.display()
+                    );
+                }
+            }
+        }
+        let plan = SweepPlan::load_run_dir(first)?;
+        let missing: Vec<&str> = (0..plan.conditions.len())
+            .filter(|i| !owner.contains_key(i))
+            .map(|i| plan.conditions[i].name.as_str())
+            .collect();
+        anyhow::ensure!(
+            missing.is_empty(),
+            "the shards lack {} of {} conditions ({}{}); run or resume the shards that hold them",
+            missing.len(),
+            plan.conditions.len(),
+            missing
+                .iter()
+                .take(5)
+                .copied()
+                .collect::<Vec<_>>()
+                .join(", "),
+            if missing.len() > 5 { ", …" } else { "" }
+        );
+        if out_dir.exists()
+            && std::fs::read_dir(out_dir)
+                .map(|mut d| d.next().is_some())
+                .unwrap_or(true)
+        {
+            anyhow::bail!(
+                "output folder {} already exists and is not empty",
+                out_dir.display()
+            );
+        }
+        let bag_dir = out_dir.join(files::BAG);
+        std::fs::create_dir_all(&bag_dir)
+            .with_context(|| format!("creating {}", bag_dir.display()))?;
+        std::fs::write(out_dir.join(files::SWEEP), &sweep0)?;
+        std::fs::write(out_dir.join(files::RIG), &rig0)?;
+        let mut n = 0usize;
+        for dir in shards {
+            for f in crate::record::BagReader::open(dir.join(files::BAG))?.files() {
+                let to = bag_dir.join(format!("bag_{n}.mcap"));
+                // A hard link where the filesystem allows it: a bag can be gigabytes.
+                if std::fs::hard_link(f, &to).is_err() {
+                    std::fs::copy(f, &to)
+                        .with_context(|| format!("copying {} to {}", f.display(), to.display()))?;
+                }
+                n += 1;
+            }
+        }
+        Self::resume(out_dir)
     }
 
     /// The plan.
@@ -399,9 +561,7 @@ impl SweepRun {
 
     /// The conditions still to run.
     pub fn pending(&self) -> Vec<usize> {
-        (0..self.plan.conditions.len())
-            .filter(|i| !self.done_before.contains(i))
-            .collect()
+        pending_of(self.plan.conditions.len(), &self.done_before, self.shard)
     }
 
     /// Run the pending conditions on the built-in simulated rig over the sweep's transport
@@ -487,9 +647,7 @@ impl SweepRun {
         let bag = self.bag.as_mut().expect("the bag is open until finish");
         let on_condition = &mut self.on_condition;
         let map = RigMotorMap(rig_model::motor_map::MotorMap::new(&plan.rig));
-        let pending: Vec<usize> = (0..plan.conditions.len())
-            .filter(|i| !self.done_before.contains(i))
-            .collect();
+        let pending = pending_of(plan.conditions.len(), &self.done_before, self.shard);
         let r: Result<(), anyhow::Error> = (|| {
             if let Some(rx) = rig_ids {
                 let ids = rx
@@ -688,6 +846,14 @@ impl SweepRun {
             ),
         ];
         header.extend(corrections_header(plan, &results));
+        if let Some(sh) = self.shard {
+            header.push(format!(
+                "shard {sh} of the sweep (conditions i with i mod {} = {}); `robofly merge --out DIR` \
+                 with the other shards' folders analyses them together",
+                sh.count,
+                sh.index - 1
+            ));
+        }
         if partial {
             header.push(format!(
                 "PARTIAL: {} of {} conditions complete{}{}",

@@ -1,0 +1,95 @@
+//! Issue 9: a sweep split into shards (`robofly sweep --shard I/N`) and merged
+//! (`robofly merge`) gives the unsharded sweep's results bit for bit: every condition's
+//! timeline and seeds come from the sweep definition alone, whichever process runs it.
+//!
+//! The test re-executes itself in a private network namespace with only `lo`; the sweeps run
+//! over ROS 2 in this process, as `robofly` would run them.
+
+use std::path::{Path, PathBuf};
+
+use clap::Parser as _;
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// `robofly ARGS…` in this process.
+fn robofly(args: &[&str]) -> Result<(), String> {
+    let cli =
+        robofly::cli::Cli::try_parse_from(std::iter::once("robofly").chain(args.iter().copied()))
+            .map_err(|e| e.to_string())?;
+    robofly::commands::run(cli.command).map_err(|e| format!("{e:#}"))
+}
+
+/// The baseline, F_z up and M_y up at full strength, and the baseline's closing repeat
+/// (`drift_block`): 4 conditions, 3 wingbeats each.
+fn sweep_file(dir: &Path) -> PathBuf {
+    let rig = repo().join("config/rig/robofly.toml");
+    let text = format!(
+        "name = \"shards\"\nmaneuvers = [\"fz_up\", \"my_up\"]\nfractions = [1.0]\nwingbeats = 3\n\
+         discard = 1\nblend_s = 1.0\nblend_out_s = 1.0\nrig = {:?}\n",
+        rig.display().to_string()
+    );
+    let p = dir.join("shards.toml");
+    std::fs::write(&p, text).expect("write sweep");
+    p
+}
+
+fn complete(dir: &Path) -> Vec<usize> {
+    robofly::sweep::complete_conditions(&dir.join("bag"))
+        .expect("records")
+        .into_keys()
+        .collect()
+}
+
+fn read(p: PathBuf) -> String {
+    std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+#[test]
+fn two_shards_merged_equal_the_unsharded_sweep() {
+    robofly::netns::isolated_test("two_shards_merged_equal_the_unsharded_sweep", || {
+        let tmp = tempfile::tempdir().expect("tempdir");
+        let sweep = sweep_file(tmp.path());
+        let sweep = sweep.to_str().expect("utf-8 path");
+        let d = |n: &str| tmp.path().join(n);
+        let s = |p: &PathBuf| p.to_str().expect("utf-8 path").to_owned();
+        let (whole, a, b, merged) = (d("whole"), d("a"), d("b"), d("merged"));
+        robofly(&["sweep", sweep, "-q", "--out", &s(&whole)]).expect("unsharded sweep");
+        robofly(&["sweep", sweep, "-q", "--shard", "1/2", "--out", &s(&a)]).expect("shard 1/2");
+        robofly(&["sweep", sweep, "-q", "--shard", "2/2", "--out", &s(&b)]).expect("shard 2/2");
+        // Condition i in shard i mod 2 + 1: the baseline and M_y up, then F_z up and the
+        // baseline's repeat.
+        assert_eq!(complete(&whole), vec![0, 1, 2, 3]);
+        assert_eq!(complete(&a), vec![0, 2]);
+        assert_eq!(complete(&b), vec![1, 3]);
+        assert_eq!(read(a.join("shard")), "1/2\n");
+
+        // Incomplete or overlapping sets of shards are refused, naming what is wrong.
+        let e = robofly(&["merge", "--out", &s(&d("m1")), &s(&a)]).expect_err("one shard");
+        assert!(e.contains("lack 2 of 4 conditions"), "{e}");
+        let e = robofly(&["merge", "--out", &s(&d("m2")), &s(&a), &s(&a), &s(&b)])
+            .expect_err("a shard twice");
+        assert!(e.contains("complete in both"), "{e}");
+        let e = robofly(&["sweep", sweep, "--shard", "3/2"]).expect_err("bad shard");
+        assert!(e.contains("--shard") && e.contains("3/2"), "{e}");
+
+        robofly(&["merge", "--out", &s(&merged), &s(&a), &s(&b)]).expect("merge");
+        assert_eq!(complete(&merged), vec![0, 1, 2, 3]);
+        // results.csv: a row per condition; decomposition.csv: one per condition and axis.
+        for (f, rows) in [("results.csv", 4), ("decomposition.csv", 4 * 6)] {
+            let (w, m) = (read(whole.join(f)), read(merged.join(f)));
+            assert_eq!(w.lines().count(), 1 + rows, "{f}: header and rows");
+            assert_eq!(
+                w, m,
+                "{f} of the merged shards differs from the unsharded sweep's"
+            );
+        }
+        // The merged bag is a bag: rosbag2 metadata listing the shards' files.
+        let meta = read(merged.join("bag/metadata.yaml"));
+        assert!(
+            meta.contains("bag_0.mcap") && meta.contains("bag_1.mcap"),
+            "{meta}"
+        );
+    });
+}
