@@ -244,6 +244,13 @@ pub struct SweepArgs {
     /// shard i mod N + 1); combine the shards' folders with `robofly merge`.
     #[arg(long, value_name = "I/N", conflicts_with = "resume")]
     pub shard: Option<crate::sweep::Shard>,
+    /// Run N rig/controller pairs at once, each on its own participants in its own private
+    /// network namespace: shard k of N in `OUT/shards/k-of-N`, merged into OUT when all are
+    /// done. Results equal a serial run's bit for bit. ROS 2 only.
+    #[arg(long, short = 'j', default_value_t = 1, value_name = "N",
+          value_parser = clap::value_parser!(u16).range(1..=256),
+          conflicts_with_all = ["resume", "shard", "external_rig"])]
+    pub jobs: u16,
 }
 
 /// `robofly merge`.

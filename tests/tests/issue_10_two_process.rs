@@ -109,6 +109,7 @@ fn in_process_sweep(sweep: &Path, out: &Path) {
         namespace: "/robofly".to_string(),
         resume: None,
         shard: None,
+        jobs: 1,
     };
     robofly::commands::sweep::run(&args).expect("in-process sweep");
 }

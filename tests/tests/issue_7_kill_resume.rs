@@ -54,6 +54,7 @@ fn child_main() -> bool {
         namespace: "/robofly".to_string(),
         resume: opt(parts[2]),
         shard: None,
+        jobs: 1,
     };
     let code = match robofly::commands::sweep::run(&args) {
         Ok(()) => 0,

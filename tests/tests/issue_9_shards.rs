@@ -93,3 +93,62 @@ fn two_shards_merged_equal_the_unsharded_sweep() {
         );
     });
 }
+
+/// The `robofly` binary of this build (`scripts/test` builds it first): `--jobs` starts it
+/// once per shard.
+fn binary() -> PathBuf {
+    let exe = std::env::current_exe().expect("current exe");
+    let bin = exe
+        .parent()
+        .and_then(Path::parent)
+        .expect("target dir")
+        .join(format!("robofly{}", std::env::consts::EXE_SUFFIX));
+    assert!(
+        bin.is_file(),
+        "{} missing: `cargo build -p robofly --bin robofly` first (scripts/test does)",
+        bin.display()
+    );
+    bin
+}
+
+/// `--jobs 2` (two rig/controller pairs at once, each in its own network namespace) gives the
+/// serial run's results byte for byte, and keeps the shards it merged.
+#[test]
+fn two_jobs_give_the_serial_results() {
+    robofly::netns::isolated_test("two_jobs_give_the_serial_results", || {
+        let tmp = tempfile::tempdir().expect("tempdir");
+        let sweep = sweep_file(tmp.path());
+        let (serial, par) = (tmp.path().join("serial"), tmp.path().join("jobs2"));
+        let out = std::process::Command::new(binary())
+            .arg("sweep")
+            .arg(&sweep)
+            .args(["-q", "--out"])
+            .arg(&serial)
+            .output()
+            .expect("serial sweep");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let out = std::process::Command::new(binary())
+            .arg("sweep")
+            .arg(&sweep)
+            .args(["--jobs", "2", "--out"])
+            .arg(&par)
+            .output()
+            .expect("parallel sweep");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{err}");
+        assert!(err.contains("shard 1/2: exit status: 0"), "{err}");
+        assert!(err.contains("shard 2/2: exit status: 0"), "{err}");
+        for (f, rows) in [("results.csv", 4), ("decomposition.csv", 4 * 6)] {
+            let (a, b) = (read(serial.join(f)), read(par.join(f)));
+            assert_eq!(a.lines().count(), 1 + rows, "{f}");
+            assert_eq!(a, b, "{f} of --jobs 2 differs from the serial run's");
+        }
+        assert_eq!(complete(&par.join("shards/1-of-2")), vec![0, 2]);
+        assert_eq!(complete(&par.join("shards/2-of-2")), vec![1, 3]);
+        assert_eq!(complete(&par), vec![0, 1, 2, 3]);
+    });
+}

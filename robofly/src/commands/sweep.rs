@@ -51,6 +51,9 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
         None => SweepPlan::load(&args.sweep)?,
     };
     let kind = plan.cfg.transport_kind().map_err(anyhow::Error::msg)?;
+    if args.jobs > 1 {
+        return run_jobs(args, plan, kind);
+    }
     if kind == TransportKind::Ros2
         && !args.host_network
         && !args.external_rig
@@ -69,16 +72,7 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
     let mut run = match &args.resume {
         Some(dir) => SweepRun::resume(dir)?,
         None => {
-            let out = match &args.out {
-                Some(o) => o.clone(),
-                None => PathBuf::from("runs").join(format!(
-                    "{}-{}",
-                    plan.cfg.name,
-                    std::time::SystemTime::now()
-                        .duration_since(std::time::UNIX_EPOCH)
-                        .map_or(0, |d| d.as_secs())
-                )),
-            };
+            let out = args.out.clone().unwrap_or_else(|| default_out(&plan));
             SweepRun::create(plan, &out)?
         }
     };
@@ -214,5 +208,123 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
         o.results.len(),
         o.total
     );
+    Ok(())
+}
+
+/// The default run folder of `plan`: `runs/<name>-<unix time>`.
+fn default_out(plan: &SweepPlan) -> PathBuf {
+    PathBuf::from("runs").join(format!(
+        "{}-{}",
+        plan.cfg.name,
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_secs())
+    ))
+}
+
+/// `robofly sweep --jobs N`: N shards at once, each a `robofly sweep --shard k/N` process in its
+/// own private network namespace (its own rig and controller participants, no crosstalk), then
+/// merged into the run folder. SIGINT/SIGTERM are passed on to the shards, which park and
+/// finish their bags; a failed shard is named with the command that resumes it.
+fn run_jobs(args: &SweepArgs, plan: SweepPlan, kind: TransportKind) -> anyhow::Result<()> {
+    let n = usize::from(args.jobs);
+    anyhow::ensure!(
+        kind == TransportKind::Ros2,
+        "--jobs {n}: parallel pairs need the ROS 2 transport (each in its own network \
+         namespace); {} has transport = \"{}\" (iceoryx2 services are shared by the whole host)",
+        args.sweep.display(),
+        plan.cfg.transport
+    );
+    let out = args.out.clone().unwrap_or_else(|| default_out(&plan));
+    if out.exists()
+        && std::fs::read_dir(&out)
+            .map(|mut d| d.next().is_some())
+            .unwrap_or(true)
+    {
+        anyhow::bail!(
+            "output folder {} already exists and is not empty; choose another --out",
+            out.display()
+        );
+    }
+    let shards_dir = out.join("shards");
+    std::fs::create_dir_all(&shards_dir)
+        .map_err(|e| anyhow::anyhow!("creating {}: {e}", shards_dir.display()))?;
+    let exe = std::env::current_exe()?;
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, stop.clone())?;
+    }
+    if !args.quiet {
+        progress!(
+            "sweep `{}`: {} conditions in {n} parallel shards → {}",
+            plan.cfg.name,
+            plan.conditions.len(),
+            out.display()
+        );
+    }
+    let mut children = Vec::with_capacity(n);
+    for k in 1..=n {
+        let dir = shards_dir.join(format!("{k}-of-{n}"));
+        let log = shards_dir.join(format!("{k}-of-{n}.log"));
+        let f = std::fs::File::create(&log)
+            .map_err(|e| anyhow::anyhow!("creating {}: {e}", log.display()))?;
+        let child = crate::netns::command(&exe)
+            .arg("sweep")
+            .arg(&args.sweep)
+            .args(["--shard", &format!("{k}/{n}"), "-q", "--out"])
+            .arg(&dir)
+            .stdout(f.try_clone()?)
+            .stderr(f)
+            .spawn()
+            .map_err(|e| anyhow::anyhow!("starting shard {k}/{n}: {e}"))?;
+        children.push((k, dir, log, child, None::<std::process::ExitStatus>));
+    }
+    let mut forwarded = false;
+    while children.iter().any(|c| c.4.is_none()) {
+        if stop.load(Ordering::Relaxed) && !forwarded {
+            // The shards park their rigs and finish their bags on SIGTERM.
+            for c in children.iter().filter(|c| c.4.is_none()) {
+                // SAFETY: kill(2) with a child's pid and a valid signal number.
+                unsafe {
+                    libc::kill(c.3.id() as libc::pid_t, libc::SIGTERM);
+                }
+            }
+            forwarded = true;
+        }
+        for c in children.iter_mut().filter(|c| c.4.is_none()) {
+            if let Some(status) = c.3.try_wait()? {
+                if !args.quiet {
+                    progress!("shard {}/{n}: {status} ({})", c.0, c.2.display());
+                }
+                c.4 = Some(status);
+            }
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let failed: Vec<String> = children
+        .iter()
+        .filter(|c| c.4.is_some_and(|s| !s.success()))
+        .map(|c| {
+            format!(
+                "shard {}/{n} ({}; log {}): resume it with `robofly sweep --resume {}`",
+                c.0,
+                c.4.map_or_else(String::new, |s| s.to_string()),
+                c.2.display(),
+                c.1.display()
+            )
+        })
+        .collect();
+    if !failed.is_empty() {
+        anyhow::bail!(
+            "{} of {n} shards did not finish:\n  {}\nthen combine them with `robofly merge --out DIR {}/*-of-{n}`",
+            failed.len(),
+            failed.join("\n  "),
+            shards_dir.display()
+        );
+    }
+    let dirs: Vec<PathBuf> = children.iter().map(|c| c.1.clone()).collect();
+    let run = SweepRun::merge_into(&dirs, &out, &["shards"])?;
+    let o = run.finish(crate::sweep::Execution::default())?;
+    print_outcome(&o)?;
     Ok(())
 }

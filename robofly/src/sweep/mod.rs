@@ -450,6 +450,12 @@ impl SweepRun {
     /// must hold the same `sweep.toml` and `rig.toml`, no condition may be in two shards, and
     /// together they must hold every condition.
     pub fn merge(shards: &[PathBuf], out_dir: &Path) -> anyhow::Result<Self> {
+        Self::merge_into(shards, out_dir, &[])
+    }
+
+    /// [`SweepRun::merge`] into a folder that may already hold the entries named in `keep`
+    /// (the `shards` folder of `robofly sweep --jobs`).
+    pub fn merge_into(shards: &[PathBuf], out_dir: &Path, keep: &[&str]) -> anyhow::Result<Self> {
         let Some(first) = shards.first() else {
             anyhow::bail!("merge needs at least one shard folder");
         };
@@ -502,7 +508,9 @@ impl SweepRun {
         );
         if out_dir.exists()
             && std::fs::read_dir(out_dir)
-                .map(|mut d| d.next().is_some())
+                .map(|mut d| {
+                    d.any(|e| e.map_or(true, |e| !keep.iter().any(|k| e.file_name() == *k)))
+                })
                 .unwrap_or(true)
         {
             anyhow::bail!(
