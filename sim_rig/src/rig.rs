@@ -87,8 +87,7 @@ pub struct Rig {
     steppers: PerWing<Stepper>,
     servos: PerWing<[Servo; 2]>,
     sensor: ForceTorqueSensor,
-    t_s: f64,
-    /// The clock as `base + n · dt` while the step length stays the same: a running sum of
+    /// Simulated time: the clock as `base + n · dt` while the step length stays the same: a running sum of
     /// `dt` drifts by rounding (≈ 10⁻¹² s after 10⁴ steps of 1 ms), enough to move a sample
     /// instant of the transducer past the end of the step it belongs to.
     clock: StepClock,
@@ -151,7 +150,6 @@ impl Rig {
             steppers,
             servos,
             sensor,
-            t_s: 0.0,
             clock: StepClock::default(),
             ideal_prev: None,
             stroke_torque: PerWing::default(),
@@ -206,7 +204,7 @@ impl Rig {
     }
     /// Simulated time (s).
     pub fn time_s(&self) -> f64 {
-        self.t_s
+        self.clock.now()
     }
 
     /// Advance by `dt_s` (s) with the hardware commands `cmd`.
@@ -214,7 +212,7 @@ impl Rig {
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return Err(RigError::BadStep { dt_s });
         }
-        let t0 = self.t_s;
+        let t0 = self.clock.now();
         let t1 = self.clock.peek(dt_s);
         // Lost-steps faults due in this step.
         for (i, f) in self.cfg.faults.iter().enumerate() {
@@ -386,12 +384,10 @@ impl Rig {
         dt_s: f64,
     ) -> Measurements {
         let truth = self.truth(&actual, dt_s);
-        self.t_s = self.clock.advance(dt_s);
-        let sensor = self
-            .sensor
-            .step(truth.total_sensor.to_array(), self.t_s, dt_s);
+        let t_s = self.clock.advance(dt_s);
+        let sensor = self.sensor.step(truth.total_sensor.to_array(), t_s, dt_s);
         Measurements {
-            t_s: self.t_s,
+            t_s,
             actual,
             commanded,
             lost_steps,

@@ -222,6 +222,19 @@ fn default_out(plan: &SweepPlan) -> PathBuf {
     ))
 }
 
+/// One shard process of `robofly sweep --jobs`.
+struct Job {
+    /// Shard index, 1 ..= N.
+    k: usize,
+    /// Its run folder.
+    dir: PathBuf,
+    /// Its stdout and stderr.
+    log: PathBuf,
+    child: std::process::Child,
+    /// Set once it has exited.
+    status: Option<std::process::ExitStatus>,
+}
+
 /// `robofly sweep --jobs N`: N shards at once, each a `robofly sweep --shard k/N` process in its
 /// own private network namespace (its own rig and controller participants, no crosstalk), then
 /// merged into the run folder. SIGINT/SIGTERM are passed on to the shards, which park and
@@ -277,40 +290,46 @@ fn run_jobs(args: &SweepArgs, plan: SweepPlan, kind: TransportKind) -> anyhow::R
             .stderr(f)
             .spawn()
             .map_err(|e| anyhow::anyhow!("starting shard {k}/{n}: {e}"))?;
-        children.push((k, dir, log, child, None::<std::process::ExitStatus>));
+        children.push(Job {
+            k,
+            dir,
+            log,
+            child,
+            status: None,
+        });
     }
     let mut forwarded = false;
-    while children.iter().any(|c| c.4.is_none()) {
+    while children.iter().any(|c| c.status.is_none()) {
         if stop.load(Ordering::Relaxed) && !forwarded {
             // The shards park their rigs and finish their bags on SIGTERM.
-            for c in children.iter().filter(|c| c.4.is_none()) {
+            for c in children.iter().filter(|c| c.status.is_none()) {
                 // SAFETY: kill(2) with a child's pid and a valid signal number.
                 unsafe {
-                    libc::kill(c.3.id() as libc::pid_t, libc::SIGTERM);
+                    libc::kill(c.child.id() as libc::pid_t, libc::SIGTERM);
                 }
             }
             forwarded = true;
         }
-        for c in children.iter_mut().filter(|c| c.4.is_none()) {
-            if let Some(status) = c.3.try_wait()? {
+        for c in children.iter_mut().filter(|c| c.status.is_none()) {
+            if let Some(status) = c.child.try_wait()? {
                 if !args.quiet {
-                    progress!("shard {}/{n}: {status} ({})", c.0, c.2.display());
+                    progress!("shard {}/{n}: {status} ({})", c.k, c.log.display());
                 }
-                c.4 = Some(status);
+                c.status = Some(status);
             }
         }
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
     let failed: Vec<String> = children
         .iter()
-        .filter(|c| c.4.is_some_and(|s| !s.success()))
+        .filter(|c| c.status.is_some_and(|s| !s.success()))
         .map(|c| {
             format!(
                 "shard {}/{n} ({}; log {}): resume it with `robofly sweep --resume {}`",
-                c.0,
-                c.4.map_or_else(String::new, |s| s.to_string()),
-                c.2.display(),
-                c.1.display()
+                c.k,
+                c.status.map_or_else(String::new, |s| s.to_string()),
+                c.log.display(),
+                c.dir.display()
             )
         })
         .collect();
@@ -322,7 +341,7 @@ fn run_jobs(args: &SweepArgs, plan: SweepPlan, kind: TransportKind) -> anyhow::R
             shards_dir.display()
         );
     }
-    let dirs: Vec<PathBuf> = children.iter().map(|c| c.1.clone()).collect();
+    let dirs: Vec<PathBuf> = children.iter().map(|c| c.dir.clone()).collect();
     let run = SweepRun::merge_into(&dirs, &out, &["shards"])?;
     let o = run.finish(crate::sweep::Execution::default())?;
     print_outcome(&o)?;

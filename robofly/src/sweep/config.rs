@@ -482,6 +482,18 @@ impl SweepConfig {
 
 #[cfg(test)]
 mod tests {
+    /// Each sweep text of `cases` is refused with the file and its key named.
+    fn assert_refused_naming(cases: &[(&str, &str)]) {
+        for (text, key) in cases {
+            let e = SweepConfig::from_toml_str(text, "probe.toml").expect_err(text);
+            let msg = format!("{e:#}");
+            assert!(
+                msg.contains("probe.toml") && msg.contains(key),
+                "{text}: {msg}"
+            );
+        }
+    }
+
     use super::*;
 
     #[test]
@@ -528,14 +540,7 @@ mod tests {
             ("drift_block = 1000000", "drift_block"),
             ("drift_block = -1", "drift_block"),
         ];
-        for (text, key) in cases {
-            let e = SweepConfig::from_toml_str(text, "probe.toml").expect_err(text);
-            let msg = format!("{e:#}");
-            assert!(
-                msg.contains("probe.toml") && msg.contains(key),
-                "{text}: {msg}"
-            );
-        }
+        assert_refused_naming(&cases);
         assert!(SweepConfig::from_toml_str("name = \"ok-1.2_x\"", "probe.toml").is_ok());
     }
 
@@ -606,14 +611,7 @@ mod tests {
             ("steps = 1", "steps"),
             ("steps = 100000", "steps"),
         ];
-        for (text, key) in cases {
-            let e = SweepConfig::from_toml_str(text, "probe.toml").expect_err(text);
-            let msg = format!("{e:#}");
-            assert!(
-                msg.contains("probe.toml") && msg.contains(key),
-                "{text}: {msg}"
-            );
-        }
+        assert_refused_naming(&cases);
         let c = SweepConfig::from_toml_str("", "probe.toml").expect("defaults");
         let model = ManeuverModel::seed_default();
         assert_eq!(

@@ -1169,16 +1169,17 @@ fn corrections_header(plan: &SweepPlan, results: &[ConditionResult]) -> Vec<Stri
     lines
 }
 
+/// The condition index of a `condition/NNN` metadata record's name.
+fn condition_index(record: &str) -> Option<usize> {
+    record.strip_prefix("condition/")?.parse().ok()
+}
+
 /// Refuse to resume a run folder whose recorded conditions are not where the sweep definition
 /// now puts them (a folder written before `drift_block` existed reads as drift_block = 8).
 fn check_records_match(bag_dir: &Path, plan: &SweepPlan) -> anyhow::Result<()> {
     let reader = crate::record::BagReader::open(bag_dir)?;
     for m in reader.metadata()? {
-        let Some(i) = m
-            .name
-            .strip_prefix("condition/")
-            .and_then(|i| i.parse::<usize>().ok())
-        else {
+        let Some(i) = condition_index(&m.name) else {
             continue;
         };
         let (Some(name), planned) = (m.entries.get("name"), plan.schedule.get(i)) else {
@@ -1220,11 +1221,7 @@ pub fn complete_conditions(bag_dir: &Path) -> anyhow::Result<BTreeMap<usize, Rec
     let reader = crate::record::BagReader::open(bag_dir)?;
     let mut out = BTreeMap::new();
     for m in reader.metadata()? {
-        let Some(i) = m
-            .name
-            .strip_prefix("condition/")
-            .and_then(|i| i.parse::<usize>().ok())
-        else {
+        let Some(i) = condition_index(&m.name) else {
             continue;
         };
         let get = |k: &str| -> anyhow::Result<i64> {
@@ -1266,7 +1263,7 @@ fn open_for_resume(bag_dir: &Path, plan: &SweepPlan) -> anyhow::Result<(BagWrite
     }
     for m in crate::record::BagReader::open(bag_dir)?.metadata()? {
         let ran = m.entries.get("robot_frequency_hz");
-        if m.name.starts_with("condition/")
+        if condition_index(&m.name).is_some()
             && let Some(f) = ran.and_then(|v| v.parse::<f64>().ok())
             && f != robot_frequency_hz
         {
