@@ -9,6 +9,7 @@ find_package(geometry_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/WrenchBatch.msg"
+  "msg/JointStateBatch.msg"
   "msg/ActuatorPoint.msg"
   "msg/ActuatorTrajectory.msg"
   "srv/BeginSegment.srv"

@@ -318,11 +318,11 @@ fn rogue<T: Transport>(
     let mut batch: Box<dyn Publisher<WrenchBatch>> = t
         .publisher(topics::WRENCH_BATCH, topics::batch_qos())
         .unwrap();
-    let mut js: Box<dyn Publisher<JointState>> = t
-        .publisher(topics::JOINT_STATES, topics::joint_state_qos())
+    let mut js: Box<dyn Publisher<JointStateBatch>> = t
+        .publisher(topics::JOINT_STATE_BATCH, topics::batch_qos())
         .unwrap();
-    let mut rig_js: Box<dyn Subscriber<JointState>> = t
-        .subscriber(topics::JOINT_STATES, topics::joint_state_qos())
+    let mut rig_js: Box<dyn Subscriber<JointStateBatch>> = t
+        .subscriber(topics::JOINT_STATE_BATCH, topics::batch_qos())
         .unwrap();
     wait_matched_pub(&*sp, 1, "the rogue's setpoint publisher");
     wait_matched_pub(&*batch, 1, "the rogue's wrench batch publisher");
@@ -344,7 +344,9 @@ fn rogue<T: Transport>(
     while !done.load(Ordering::Relaxed) {
         while let Some((m, w)) = rig_js.try_recv_from().unwrap() {
             if w == rig_joint_states {
-                rig_ns = rig_ns.max(m.header.stamp.as_nanos());
+                if let Some((t, _, _)) = m.states().last() {
+                    rig_ns = rig_ns.max(t);
+                }
             }
         }
         let from = seg.start_ns.max(rig_ns + DT_NS);
@@ -389,12 +391,13 @@ fn rogue<T: Transport>(
                     torque: vec![fake; 10],
                     flags: vec![],
                 }));
-                ok(js.publish(&JointState {
+                ok(js.publish(&JointStateBatch {
                     header,
+                    sample_period_ns: DT_NS as u32,
+                    first_index: (from / DT_NS) as u64,
                     name: names.clone(),
-                    position: vec![ROGUE_ANGLE; JOINTS],
-                    velocity: vec![0.0; JOINTS],
-                    effort: vec![],
+                    position: vec![ROGUE_ANGLE; 10 * JOINTS],
+                    velocity: vec![0.0; 10 * JOINTS],
                 }));
             }
             if iteration == 0 {
@@ -531,15 +534,18 @@ fn rogue_writer_is_refused<T: Transport + 'static>(rig_t: T, ctl_t: T, rogue_t: 
         .iter()
         .map(|(t, s)| (*t, s.position))
         .collect();
-    let states: Vec<JointState> = read_topic(&dir, topics::JOINT_STATES);
+    let batches: Vec<JointStateBatch> = read_topic(&dir, topics::JOINT_STATE_BATCH);
+    let states: Vec<(i64, Vec<f64>)> = batches
+        .iter()
+        .flat_map(|b| b.states().map(|(t, p, _)| (t, p.to_vec())))
+        .collect();
     assert_eq!(states.len(), plan.len());
-    for m in &states {
-        let t = m.header.stamp.as_nanos();
+    for (t, position) in &states {
         assert!(
-            !m.position.contains(&ROGUE_ANGLE),
+            !position.contains(&ROGUE_ANGLE),
             "rogue joint state at {t} ns"
         );
-        assert_eq!(Some(&m.position[..]), rig_positions.get(&t).map(|p| &p[..]));
+        assert_eq!(Some(&position[..]), rig_positions.get(t).map(|p| &p[..]));
     }
     let recorded_setpoints: Vec<Vec<f64>> =
         read_topic::<JointTrajectory>(&dir, topics::JOINT_SETPOINTS)

@@ -224,7 +224,7 @@ fn check(r: &Run) {
         assert_eq!(w.header.frame_id, "ft_sensor");
     }
     // Joint states and diagnostics were recorded too.
-    assert!(!read_topic::<JointState>(&r.dir, topics::JOINT_STATES).is_empty());
+    assert!(!read_topic::<JointStateBatch>(&r.dir, topics::JOINT_STATE_BATCH).is_empty());
     assert!(!read_topic::<DiagnosticArray>(&r.dir, topics::DIAGNOSTICS).is_empty());
 
     // An independent reader sees the same setpoints and samples.

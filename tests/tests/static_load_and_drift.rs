@@ -99,9 +99,10 @@ fn inertia_over_windows(
     let mut js: Vec<(i64, Vec<f64>, Vec<f64>)> = Vec::new();
     for m in reader.messages() {
         let m = m.expect("message");
-        if m.topic() == robofly::topics::JOINT_STATES {
-            let s: robofly::wire::JointState = m.decode().expect("joint state");
-            js.push((s.header.stamp.as_nanos(), s.position, s.velocity));
+        if m.topic() == robofly::topics::JOINT_STATE_BATCH {
+            for s in robofly::analysis::tracking::joint_samples(&m).expect("joint states") {
+                js.push((s.t_ns, s.position.to_vec(), s.velocity.to_vec()));
+            }
         }
     }
     js.sort_by_key(|s| s.0);

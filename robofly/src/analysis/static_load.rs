@@ -24,7 +24,7 @@ use rig_model::{RigHardware, StaticLoad};
 
 use super::Sample;
 use crate::record::{BagReader, RecordError};
-use crate::wire::{DiagnosticArray, JOINT_NAMES, JointState};
+use crate::wire::DiagnosticArray;
 
 /// What the analysis does with the static load of the wings (sweep key `static_load`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -80,7 +80,7 @@ pub enum StaticLoadError {
 }
 
 /// A recorded joint state: rig time (ns) and the six joint angles (rad) in
-/// [`JOINT_NAMES`] order.
+/// [`JOINT_NAMES`](crate::wire::JOINT_NAMES) order.
 pub type Pose = (i64, [f64; 6]);
 
 /// What the rig reported about the tare at one instant (a diagnostics message).
@@ -137,13 +137,10 @@ impl PoseRecord {
         for m in reader.messages() {
             let m = m?;
             if m.topic() == joint_topic {
-                let js: JointState = m.decode()?;
-                let t = js.header.stamp.as_nanos();
-                if !inside(t) {
-                    continue;
-                }
-                if let Some(q) = ordered_angles(&js) {
-                    out.joints[m.file_index].push((t, q));
+                for s in super::tracking::joint_samples(&m)? {
+                    if inside(s.t_ns) {
+                        out.joints[m.file_index].push((s.t_ns, s.position));
+                    }
                 }
             } else if m.topic() == diagnostics_topic {
                 let d: DiagnosticArray = m.decode()?;
@@ -176,17 +173,6 @@ impl PoseRecord {
         }
         Ok(out)
     }
-}
-
-/// The joint angles of a joint state in [`JOINT_NAMES`] order (by name, whatever order the
-/// message uses); `None` if one is missing.
-fn ordered_angles(js: &JointState) -> Option<[f64; 6]> {
-    let mut q = [0.0; 6];
-    for (j, name) in JOINT_NAMES.iter().enumerate() {
-        let k = js.name.iter().position(|n| n == name)?;
-        q[j] = *js.position.get(k)?;
-    }
-    Some(q)
 }
 
 fn parse_pose(text: &str) -> Option<[f64; 6]> {
@@ -251,7 +237,7 @@ impl StaticModel {
             .map_err(|e| StaticLoadError::Model(e.to_string()))
     }
 
-    /// Static load at the joint angles `q` ([`JOINT_NAMES`] order, rad): sensor axes, about
+    /// Static load at the joint angles `q` ([`JOINT_NAMES`](crate::wire::JOINT_NAMES) order, rad): sensor axes, about
     /// the sensor origin, `[Fx, Fy, Fz, Mx, My, Mz]` (N, N·m).
     pub fn sensor(&self, q: &[f64; 6]) -> [f64; 6] {
         let pose = PerWing::from_fn(|w| {

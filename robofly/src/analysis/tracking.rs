@@ -23,7 +23,8 @@ use thiserror::Error;
 
 use super::ConditionResult;
 use crate::interface::joint::{JOINTS, JointSetpoint, interpolate, trajectory_points};
-use crate::wire::{JOINT_NAMES, JointState, JointTrajectory};
+use crate::record::{BagMessage, RecordError};
+use crate::wire::{JOINT_NAMES, JointState, JointStateBatch, JointTrajectory, RosMessage};
 
 /// One recorded joint state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,6 +56,45 @@ impl RecordedJoints {
         self.states.reverse();
         self.states.sort_by_key(|s| s.t_ns);
         self.states.dedup_by_key(|s| s.t_ns);
+    }
+}
+
+/// The joint states a recorded message carries, in [`JOINT_NAMES`] order: every state of a
+/// `robofly_msgs/msg/JointStateBatch` (what a sweep records), or the one of a
+/// `sensor_msgs/msg/JointState` (what a viewer topic or another rig driver records). States
+/// with a joint missing are left out; a batch whose arrays disagree with its names is an error.
+pub fn joint_samples(m: &BagMessage) -> Result<Vec<JointSample>, RecordError> {
+    if m.channel.type_name == JointStateBatch::type_name() {
+        let b: JointStateBatch = m.decode()?;
+        if !b.is_empty() && !b.is_consistent() {
+            return Err(RecordError::BadMessage {
+                topic: m.topic().to_string(),
+                log_time_ns: m.log_time_ns,
+                reason: format!(
+                    "{} names but {} positions and {} velocities",
+                    b.name.len(),
+                    b.position.len(),
+                    b.velocity.len()
+                ),
+            });
+        }
+        let order: Option<Vec<usize>> = JOINT_NAMES
+            .iter()
+            .map(|j| b.name.iter().position(|n| n == j))
+            .collect();
+        let Some(order) = order else {
+            return Ok(Vec::new());
+        };
+        Ok(b.states()
+            .map(|(t_ns, p, v)| JointSample {
+                t_ns,
+                position: std::array::from_fn(|j| p[order[j]]),
+                velocity: std::array::from_fn(|j| v[order[j]]),
+            })
+            .collect())
+    } else {
+        let js: JointState = m.decode()?;
+        Ok(joint_sample(&js).into_iter().collect())
     }
 }
 
@@ -173,23 +213,21 @@ pub fn track_windows(
                 }
             }
         } else if m.topic() == state_topic {
-            let js: JointState = m.decode()?;
-            let Some(s) = joint_sample(&js) else {
-                continue;
-            };
-            // A state this far past a window's end completes it.
-            let done: Vec<usize> = open
-                .keys()
-                .copied()
-                .filter(|&k| s.t_ns >= windows[k].to_ns + MARGIN_NS)
-                .collect();
-            for k in done {
-                let rec = open.remove(&k).unwrap_or_default();
-                finish(k, rec, &mut out);
-            }
-            for k in near(file, s.t_ns) {
-                if out[k].is_none() {
-                    open.entry(k).or_default().states.push(s);
+            for s in joint_samples(&m)? {
+                // A state this far past a window's end completes it.
+                let done: Vec<usize> = open
+                    .keys()
+                    .copied()
+                    .filter(|&k| s.t_ns >= windows[k].to_ns + MARGIN_NS)
+                    .collect();
+                for k in done {
+                    let rec = open.remove(&k).unwrap_or_default();
+                    finish(k, rec, &mut out);
+                }
+                for k in near(file, s.t_ns) {
+                    if out[k].is_none() {
+                        open.entry(k).or_default().states.push(s);
+                    }
                 }
             }
         }

@@ -132,7 +132,7 @@ pub struct SegmentReport {
     pub end_ns: i64,
     /// Wrench samples received in batches (and recorded).
     pub batch_samples: u64,
-    /// Joint state messages received (and recorded).
+    /// Joint states received in batches (and recorded).
     pub joint_states: u64,
     /// For each chunk: (stamp of its first point, UNIX wall time just before publishing) (ns).
     pub chunk_sent: Vec<(i64, i64)>,
@@ -163,7 +163,7 @@ struct Endpoints {
     joints: Box<dyn Publisher<JointTrajectory>>,
     actuators: Box<dyn Publisher<ActuatorTrajectory>>,
     batches: Box<dyn Subscriber<WrenchBatch>>,
-    joint_states: Box<dyn Subscriber<JointState>>,
+    joint_states: Box<dyn Subscriber<JointStateBatch>>,
     diagnostics: Box<dyn Subscriber<DiagnosticArray>>,
     begin: Box<dyn ServiceClient<BeginSegmentRequest, BeginSegmentResponse>>,
     park: Box<dyn ServiceClient<TriggerRequest, TriggerResponse>>,
@@ -209,9 +209,9 @@ pub fn add_recorded_topics(bag: &mut BagWriter, names: &topics::Topics) -> Resul
         &topics::setpoint_qos().rosbag2_yaml(),
     )?;
     bag.add_topic::<WrenchBatch>(&names.wrench_batch, &topics::batch_qos().rosbag2_yaml())?;
-    bag.add_topic::<JointState>(
-        &names.joint_states,
-        &topics::joint_state_qos().rosbag2_yaml(),
+    bag.add_topic::<JointStateBatch>(
+        &names.joint_state_batch,
+        &topics::batch_qos().rosbag2_yaml(),
     )?;
     bag.add_topic::<DiagnosticArray>(
         &names.diagnostics,
@@ -255,7 +255,7 @@ impl<T: Transport> Controller<T> {
             joints: t.publisher(&n.joint_setpoints, topics::setpoint_qos())?,
             actuators: t.publisher(&n.actuator_setpoints, topics::setpoint_qos())?,
             batches: t.subscriber(&n.wrench_batch, topics::batch_qos())?,
-            joint_states: t.subscriber(&n.joint_states, topics::joint_state_qos())?,
+            joint_states: t.subscriber(&n.joint_state_batch, topics::batch_qos())?,
             diagnostics: t.subscriber(&n.diagnostics, topics::diagnostics_qos())?,
             begin: t.service_client(&n.begin_segment, topics::BEGIN_SEGMENT_TYPE)?,
             park: t.service_client(&n.park, topics::TRIGGER)?,
@@ -277,7 +277,7 @@ impl<T: Transport> Controller<T> {
         self.io.joints.id()
     }
 
-    /// Accept only a rig with these writer ids (wrench_batch, joint_states, diagnostics,
+    /// Accept only a rig with these writer ids (wrench_batch, joint_state_batch, diagnostics,
     /// wrench), e.g. when the rig runs in the same process.
     pub fn expect_rig_writers(&mut self, ids: [WriterId; 4]) {
         self.expected_rig = Some(ids);
@@ -302,7 +302,7 @@ impl<T: Transport> Controller<T> {
                 &|io| io.batches.matched() > 0,
             ),
             (
-                "the joint state subscriber (/robofly/joint_states)",
+                "the joint state batch subscriber (/robofly/joint_state_batch)",
                 &|io| io.joint_states.matched() > 0,
             ),
             ("the diagnostics subscriber", &|io| {
@@ -551,9 +551,12 @@ impl<T: Transport> Controller<T> {
                 continue;
             }
             let t = m.header.stamp.as_nanos();
-            newest_js = newest_js.max(t);
-            report.joint_states += 1;
-            bag.write(&self.cfg.topics.joint_states, nonneg(t), &m)?;
+            let n = m.len() as i64;
+            if n > 0 {
+                newest_js = newest_js.max(t + (n - 1) * i64::from(m.sample_period_ns));
+            }
+            report.joint_states += n as u64;
+            bag.write(&self.cfg.topics.joint_state_batch, nonneg(t), &m)?;
         }
         while let Some((m, w)) = self.io.diagnostics.try_recv_from()? {
             // `/diagnostics` is shared by every node of the graph: other writers there are

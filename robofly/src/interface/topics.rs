@@ -18,8 +18,10 @@ pub struct Topics {
     pub wrench: String,
     /// `robofly_msgs/msg/WrenchBatch`.
     pub wrench_batch: String,
-    /// `sensor_msgs/msg/JointState`.
+    /// `sensor_msgs/msg/JointState`, the newest state once per batch (for viewers).
     pub joint_states: String,
+    /// `robofly_msgs/msg/JointStateBatch`, every rig step (recorded).
+    pub joint_state_batch: String,
     /// `trajectory_msgs/msg/JointTrajectory` (controller → rig).
     pub joint_setpoints: String,
     /// `robofly_msgs/msg/ActuatorTrajectory` (controller → rig).
@@ -49,6 +51,7 @@ impl Topics {
             wrench: n("wrench"),
             wrench_batch: n("wrench_batch"),
             joint_states: n("joint_states"),
+            joint_state_batch: n("joint_state_batch"),
             joint_setpoints: n("joint_setpoints"),
             actuator_setpoints: n("actuator_setpoints"),
             diagnostics: DIAGNOSTICS.to_string(),
@@ -68,6 +71,7 @@ impl Default for Topics {
             wrench: WRENCH.into(),
             wrench_batch: WRENCH_BATCH.into(),
             joint_states: JOINT_STATES.into(),
+            joint_state_batch: JOINT_STATE_BATCH.into(),
             joint_setpoints: JOINT_SETPOINTS.into(),
             actuator_setpoints: ACTUATOR_SETPOINTS.into(),
             diagnostics: DIAGNOSTICS.into(),
@@ -87,8 +91,11 @@ pub const NAMESPACE: &str = "/robofly";
 pub const WRENCH: &str = "/robofly/wrench";
 /// `robofly_msgs/msg/WrenchBatch`, consecutive F/T samples (high-rate form).
 pub const WRENCH_BATCH: &str = "/robofly/wrench_batch";
-/// `sensor_msgs/msg/JointState`, measured joint angles (rad) and rates (rad/s).
+/// `sensor_msgs/msg/JointState`, measured joint angles (rad) and rates (rad/s): the newest
+/// state once per batch, for viewers (not recorded).
 pub const JOINT_STATES: &str = "/robofly/joint_states";
+/// `robofly_msgs/msg/JointStateBatch`, every rig step's measured joint state (recorded).
+pub const JOINT_STATE_BATCH: &str = "/robofly/joint_state_batch";
 /// `trajectory_msgs/msg/JointTrajectory`, commanded joint setpoints (chunks).
 pub const JOINT_SETPOINTS: &str = "/robofly/joint_setpoints";
 /// `robofly_msgs/msg/ActuatorTrajectory`, actuator-level setpoints (chunks).

@@ -133,6 +133,16 @@ pub enum RecordError {
         /// What is wrong.
         reason: String,
     },
+    /// A message decodes but its content is inconsistent.
+    #[error("{topic}, message at {log_time_ns} ns: {reason}")]
+    BadMessage {
+        /// Its topic.
+        topic: String,
+        /// Its log time (ns).
+        log_time_ns: u64,
+        /// What is wrong.
+        reason: String,
+    },
     /// A running writer holds the file.
     #[error("{0} is being written by a running process")]
     InUse(PathBuf),

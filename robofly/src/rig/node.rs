@@ -197,6 +197,7 @@ impl Motion {
 /// A reliable message that a reader has not acknowledged room for yet.
 enum Outgoing {
     Batch(WrenchBatch),
+    JointBatch(JointStateBatch),
     Joints(JointState),
     Diagnostics(DiagnosticArray),
 }
@@ -204,6 +205,7 @@ enum Outgoing {
 struct Endpoints {
     wrench: Box<dyn Publisher<WrenchStamped>>,
     batch: Box<dyn Publisher<WrenchBatch>>,
+    joint_batch: Box<dyn Publisher<JointStateBatch>>,
     joints: Box<dyn Publisher<JointState>>,
     diagnostics: Box<dyn Publisher<DiagnosticArray>>,
     clock: Option<Box<dyn Publisher<Clock>>>,
@@ -220,6 +222,7 @@ impl Endpoints {
         Ok(Endpoints {
             wrench: t.publisher(&n.wrench, topics::wrench_qos())?,
             batch: t.publisher(&n.wrench_batch, topics::batch_qos())?,
+            joint_batch: t.publisher(&n.joint_state_batch, topics::batch_qos())?,
             joints: t.publisher(&n.joint_states, topics::joint_state_qos())?,
             diagnostics: t.publisher(&n.diagnostics, topics::diagnostics_qos())?,
             clock: if cfg.publish_clock {
@@ -235,11 +238,12 @@ impl Endpoints {
         })
     }
 
-    /// Writer ids of the rig's publishers: wrench_batch, joint_states, diagnostics, wrench.
+    /// Writer ids of the rig's publishers: wrench_batch, joint_state_batch, diagnostics,
+    /// wrench.
     fn writer_ids(&self) -> [WriterId; 4] {
         [
             self.batch.id(),
-            self.joints.id(),
+            self.joint_batch.id(),
             self.diagnostics.id(),
             self.wrench.id(),
         ]
@@ -278,6 +282,7 @@ pub struct RigNode<'b, B: RigBackend> {
     motion: Motion,
     last_sp: JointSetpoint,
     batch: WrenchBatch,
+    joint_batch: JointStateBatch,
     outbox: Vec<Outgoing>,
     now_ns: i64,
     next_diag_ns: i64,
@@ -356,6 +361,13 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
                 torque: Vec::with_capacity(cfg.batch),
                 flags: Vec::new(),
             },
+            joint_batch: JointStateBatch {
+                sample_period_ns: dt_ns as u32,
+                name: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
+                position: Vec::with_capacity(6 * cfg.batch),
+                velocity: Vec::with_capacity(6 * cfg.batch),
+                ..Default::default()
+            },
             outbox: Vec::new(),
             now_ns: t0,
             next_diag_ns: t0,
@@ -368,7 +380,7 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
         })
     }
 
-    /// Writer ids of the rig's publishers: wrench_batch, joint_states, diagnostics, wrench.
+    /// Writer ids of the rig's publishers: wrench_batch, joint_state_batch, diagnostics, wrench.
     pub fn writer_ids(&self) -> [WriterId; 4] {
         self.io.writer_ids()
     }
@@ -610,14 +622,14 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
             now: Time::from_nanos(rig.now_ns),
             lockstep: rig.lockstep(),
         };
-        if self.io.batch.matched() == 0 || self.io.joints.matched() == 0 {
+        if self.io.batch.matched() == 0 || self.io.joint_batch.matched() == 0 {
             // Discovery has not matched a reader of the rig's data yet: streaming now could
             // lose the first samples. The controller asks again.
             return BeginSegmentResponse {
                 success: false,
                 message: format!(
                     "not ready: no subscriber matched on {} and {} yet",
-                    self.cfg.topics.wrench_batch, self.cfg.topics.joint_states
+                    self.cfg.topics.wrench_batch, self.cfg.topics.joint_state_batch
                 ),
                 ..Default::default()
             };
@@ -854,7 +866,11 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
         if self.batch.force.is_empty() {
             self.batch.header.stamp = stamp;
             self.batch.first_index = (self.now_ns / self.dt_ns).max(0) as u64;
+            self.joint_batch.header.stamp = stamp;
+            self.joint_batch.first_index = self.batch.first_index;
         }
+        self.joint_batch.position.extend_from_slice(&s.position);
+        self.joint_batch.velocity.extend_from_slice(&s.velocity);
         if s.flags != 0 && self.batch.flags.is_empty() {
             // Flags are sent once a sample of the batch has one.
             self.batch.flags = vec![0; self.batch.force.len()];
@@ -867,16 +883,6 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
         if self.batch.force.len() >= self.cfg.batch {
             self.flush_batch_quiet();
         }
-        self.outbox.push(Outgoing::Joints(JointState {
-            header: Header {
-                stamp,
-                frame_id: String::new(),
-            },
-            name: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
-            position: s.position.to_vec(),
-            velocity: s.velocity.to_vec(),
-            effort: vec![],
-        }));
         if self.now_ns >= self.next_diag_ns {
             self.next_diag_ns = self.now_ns + (self.cfg.diagnostics_period_s * 1e9) as i64;
             let d = self.diagnostics();
@@ -899,6 +905,43 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
                 flags: std::mem::take(&mut self.batch.flags),
             };
             self.outbox.push(Outgoing::Batch(b));
+            // The joint states of the same steps, and the newest one for viewers.
+            let n = self.joint_batch.name.len();
+            let (p, v) = (
+                &self.joint_batch.position[self.joint_batch.position.len() - n..],
+                &self.joint_batch.velocity[self.joint_batch.velocity.len() - n..],
+            );
+            let last_stamp = Time::from_nanos(
+                self.joint_batch.header.stamp.as_nanos()
+                    + (self.joint_batch.len() as i64 - 1) * self.dt_ns,
+            );
+            let newest = JointState {
+                header: Header {
+                    stamp: last_stamp,
+                    frame_id: String::new(),
+                },
+                name: self.joint_batch.name.clone(),
+                position: p.to_vec(),
+                velocity: v.to_vec(),
+                effort: vec![],
+            };
+            let cap = 6 * self.cfg.batch;
+            let jb = JointStateBatch {
+                header: self.joint_batch.header.clone(),
+                sample_period_ns: self.joint_batch.sample_period_ns,
+                first_index: self.joint_batch.first_index,
+                name: self.joint_batch.name.clone(),
+                position: std::mem::replace(
+                    &mut self.joint_batch.position,
+                    Vec::with_capacity(cap),
+                ),
+                velocity: std::mem::replace(
+                    &mut self.joint_batch.velocity,
+                    Vec::with_capacity(cap),
+                ),
+            };
+            self.outbox.push(Outgoing::JointBatch(jb));
+            self.outbox.push(Outgoing::Joints(newest));
             // A batch marks progress: the diagnostics after it tell the state at that time.
             if self.motion != Motion::Tracking {
                 let d = self.diagnostics();
@@ -920,6 +963,7 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
         for m in &self.outbox {
             let r = match m {
                 Outgoing::Batch(b) => self.io.batch.publish(b),
+                Outgoing::JointBatch(j) => self.io.joint_batch.publish(j),
                 Outgoing::Joints(j) => self.io.joints.publish(j),
                 Outgoing::Diagnostics(d) => self.io.diagnostics.publish(d),
             };
@@ -1052,7 +1096,7 @@ pub fn run_rig<T: Transport, B: RigBackend>(
 /// Run the simulated rig (`sim_rig` with `rig`, noise seed `seed`) as a node named
 /// `/robofly/rig` on the chosen transport until `stop` is set (or `cfg.max_time_s`).
 /// For ROS 2, `net` gives the domain and localhost-only mode. `ready` receives the rig's
-/// writer ids (wrench_batch, joint_states, diagnostics, wrench) once its endpoints exist.
+/// writer ids (wrench_batch, joint_state_batch, diagnostics, wrench) once its endpoints exist.
 pub fn run_rig_sim(
     kind: crate::transport::TransportKind,
     net: crate::transport::ros2::NetworkConfig,

@@ -804,7 +804,7 @@ impl SweepRun {
         let tracking = analysis::tracking::track_windows(
             &bag_dir,
             &self.topics.joint_setpoints,
-            &self.topics.joint_states,
+            &self.topics.joint_state_batch,
             &windows,
             (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64,
             &rig_model::WingMomentum::new(&plan.rig)?,
@@ -814,7 +814,7 @@ impl SweepRun {
         let poses = match static_mode {
             StaticLoadMode::Model => PoseRecord::read(
                 &bag_dir,
-                &self.topics.joint_states,
+                &self.topics.joint_state_batch,
                 &self.topics.diagnostics,
                 &self.topics.status_name,
                 &recorded

@@ -17,7 +17,7 @@ pub const DISCOVERY: Duration = Duration::from_secs(30);
 
 /// A rig node running in its own thread.
 pub struct RigThread {
-    /// The rig's writer ids: wrench_batch, joint_states, diagnostics, wrench.
+    /// The rig's writer ids: wrench_batch, joint_state_batch, diagnostics, wrench.
     pub ids: [WriterId; 4],
     stop: Arc<AtomicBool>,
     handle: JoinHandle<RigReport>,

@@ -250,7 +250,7 @@ pub struct BeginSegmentResponse {
     pub success: bool,
     /// What happened, or why not.
     pub message: String,
-    /// Writer ids of the rig's publishers: wrench_batch, joint_states, diagnostics, wrench.
+    /// Writer ids of the rig's publishers: wrench_batch, joint_state_batch, diagnostics, wrench.
     pub rig_writers: Vec<String>,
     /// The rig's time when it answered.
     pub now: Time,
@@ -281,6 +281,57 @@ pub struct WrenchBatch {
     pub flags: Vec<u8>,
 }
 ros_message!(WrenchBatch, "robofly_msgs", "WrenchBatch");
+
+/// `robofly_msgs/msg/JointStateBatch`: consecutive measured joint states, one per rig step,
+/// in one message (the recorded, reliable form of `sensor_msgs/JointState`). State `k` has
+/// `position[k·n .. (k+1)·n]` and `velocity[k·n .. (k+1)·n]` with `n = name.len()`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct JointStateBatch {
+    /// `stamp` = time of the first state.
+    pub header: Header,
+    /// Step period (ns).
+    pub sample_period_ns: u32,
+    /// Index of the first state since the rig started (a gap between batches is visible).
+    pub first_index: u64,
+    /// Joint names, in the order of each state's values.
+    pub name: Vec<String>,
+    /// Joint angles (rad), `name.len()` per state.
+    pub position: Vec<f64>,
+    /// Joint rates (rad/s), `name.len()` per state.
+    pub velocity: Vec<f64>,
+}
+ros_message!(JointStateBatch, "robofly_msgs", "JointStateBatch");
+
+impl JointStateBatch {
+    /// Number of states.
+    pub fn len(&self) -> usize {
+        self.position.len().checked_div(self.name.len()).unwrap_or(0)
+    }
+
+    /// Whether it holds no state.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Whether the arrays agree with the names (`position` and `velocity` hold `name.len()`
+    /// values per state).
+    pub fn is_consistent(&self) -> bool {
+        let n = self.name.len();
+        n > 0 && self.position.len() % n == 0 && self.velocity.len() == self.position.len()
+    }
+
+    /// The states as `(stamp ns, positions, velocities)`, in the batch's joint order.
+    pub fn states(&self) -> impl Iterator<Item = (i64, &[f64], &[f64])> {
+        let n = self.name.len().max(1);
+        let t0 = self.header.stamp.as_nanos();
+        let dt = i64::from(self.sample_period_ns);
+        self.position
+            .chunks_exact(n)
+            .zip(self.velocity.chunks_exact(n))
+            .enumerate()
+            .map(move |(k, (p, v))| (t0 + k as i64 * dt, p, v))
+    }
+}
 
 /// Bits of [`WrenchBatch::flags`].
 pub mod sample_flags {

@@ -47,6 +47,10 @@ const DEFINITIONS: &[(&str, &str)] = &[
         include_str!("../../../../msg/robofly_msgs/msg/WrenchBatch.msg"),
     ),
     (
+        "robofly_msgs/JointStateBatch",
+        include_str!("../../../../msg/robofly_msgs/msg/JointStateBatch.msg"),
+    ),
+    (
         "robofly_msgs/ActuatorPoint",
         include_str!("../../../../msg/robofly_msgs/msg/ActuatorPoint.msg"),
     ),
@@ -122,6 +126,7 @@ mod tests {
         assert!(!DiagnosticArray::schema_text().is_empty());
         assert!(!Clock::schema_text().is_empty());
         assert!(!WrenchBatch::schema_text().is_empty());
+        assert!(!JointStateBatch::schema_text().is_empty());
         assert!(!ActuatorTrajectory::schema_text().is_empty());
     }
 
