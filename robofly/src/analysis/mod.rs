@@ -20,6 +20,7 @@
 pub mod corrections;
 pub mod drift;
 pub mod static_load;
+pub mod stream;
 pub mod time_base;
 pub mod tracking;
 

@@ -194,6 +194,10 @@ impl Motion {
     }
 }
 
+/// Batches between two checks for a reader of the per-sample wrench topic (at the default
+/// 10 samples per batch and 1 kHz: every 0.1 s of rig time).
+const LIVE_PROBE_BATCHES: u32 = 10;
+
 /// A reliable message that a reader has not acknowledged room for yet.
 enum Outgoing {
     Batch(WrenchBatch),
@@ -283,6 +287,10 @@ pub struct RigNode<'b, B: RigBackend> {
     last_sp: JointSetpoint,
     batch: WrenchBatch,
     joint_batch: JointStateBatch,
+    /// Whether a reader of the per-sample wrench topic is matched (probed every
+    /// [`LIVE_PROBE_BATCHES`] batches): without one, per-sample messages are not sent.
+    wrench_live: bool,
+    batches_since_probe: u32,
     outbox: Vec<Outgoing>,
     now_ns: i64,
     next_diag_ns: i64,
@@ -368,6 +376,8 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
                 velocity: Vec::with_capacity(6 * cfg.batch),
                 ..Default::default()
             },
+            wrench_live: false,
+            batches_since_probe: LIVE_PROBE_BATCHES,
             outbox: Vec::new(),
             now_ns: t0,
             next_diag_ns: t0,
@@ -855,14 +865,17 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
             force: v(&s.force),
             torque: v(&s.torque),
         };
-        // The per-sample topic is best effort: for viewers, never waited for.
-        let _ = self.io.wrench.publish(&WrenchStamped {
-            header: Header {
-                stamp,
-                frame_id: topics::SENSOR_FRAME.into(),
-            },
-            wrench,
-        });
+        // The per-sample topic is best effort: for viewers, never waited for, and not sent
+        // while nobody reads it (the batches carry the same samples, reliably).
+        if self.wrench_live {
+            let _ = self.io.wrench.publish(&WrenchStamped {
+                header: Header {
+                    stamp,
+                    frame_id: topics::SENSOR_FRAME.into(),
+                },
+                wrench,
+            });
+        }
         if self.batch.force.is_empty() {
             self.batch.header.stamp = stamp;
             self.batch.first_index = (self.now_ns / self.dt_ns).max(0) as u64;
@@ -942,6 +955,11 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
             };
             self.outbox.push(Outgoing::JointBatch(jb));
             self.outbox.push(Outgoing::Joints(newest));
+            self.batches_since_probe += 1;
+            if self.batches_since_probe >= LIVE_PROBE_BATCHES {
+                self.batches_since_probe = 0;
+                self.wrench_live = self.io.wrench.matched() > 0;
+            }
             // A batch marks progress: the diagnostics after it tell the state at that time.
             if self.motion != Motion::Tracking {
                 let d = self.diagnostics();

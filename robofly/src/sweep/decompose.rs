@@ -51,9 +51,12 @@ pub struct Decomposition {
 
 /// Window means of one condition: the wrench samples of the replay and each truth term
 /// (sensor frame, N, N·m), and how many replayed samples differ from the recording.
-struct Replayed {
-    terms: [[f64; 6]; 6],
-    mismatches: usize,
+#[derive(Debug, Clone)]
+pub struct Replayed {
+    /// Window mean of each truth term (sensor frame, N, N·m).
+    pub terms: [[f64; 6]; 6],
+    /// Replayed samples that differ from the recorded ones (bit for bit).
+    pub mismatches: usize,
 }
 
 fn wrench6(w: &rig_model::geometry::Wrench) -> [f64; 6] {
@@ -73,8 +76,9 @@ fn sample6(s: &RigSample) -> [f64; 6] {
     ]
 }
 
-/// Replay condition `i` and average its truth terms over the recorded window.
-fn replay(
+/// Replay condition `i` and average its truth terms over the recorded window (`recorded`:
+/// the window's samples, in time order, to check the replay against sample for sample).
+pub fn replay(
     plan: &SweepPlan,
     i: usize,
     rec: &Recorded,
@@ -150,21 +154,14 @@ fn star(
     })
 }
 
-/// Decompose every analysed condition (`results`, from `complete` and the recorded samples
-/// `by_file`) into truth terms. The baseline must be among them.
+/// Decompose every analysed condition (`results`, from `complete` and each one's [`replay`],
+/// `replays[k]` of `complete[k]`) into truth terms. The baseline must be among them.
 pub fn decompose(
     plan: &SweepPlan,
     complete: &[(usize, Recorded)],
-    by_file: &[Vec<analysis::Sample>],
+    replays: Vec<Replayed>,
     results: &[ConditionResult],
 ) -> anyhow::Result<Vec<Decomposition>> {
-    let replays = complete
-        .iter()
-        .map(|(i, rec)| {
-            let samples = by_file.get(rec.file_index).map_or(&[][..], Vec::as_slice);
-            replay(plan, *i, rec, samples)
-        })
-        .collect::<anyhow::Result<Vec<_>>>()?;
     let Some(base) = complete
         .iter()
         .position(|(i, _)| plan.conditions[*i].maneuver.is_none())

@@ -28,7 +28,7 @@ use kinematics::quasi_steady::{BodyMotion, QsModel};
 use kinematics::wingbeat::Wing;
 use scaling::ScalingPair;
 
-use crate::analysis::static_load::{PoseRecord, StaticLoadMode};
+use crate::analysis::static_load::PoseRecord;
 use crate::analysis::time_base::{self, TimeBase};
 use crate::analysis::{self, ConditionInput, ConditionResult, SensorToStroke};
 use crate::controller::{
@@ -785,12 +785,11 @@ impl SweepRun {
         complete.sort_unstable();
         complete.dedup();
         let bag_dir = summary.dir.clone();
-        let (files, by_file) = wrench_samples(&bag_dir, &self.topics.wrench_batch)?;
+        let files = complete_conditions(&bag_dir)?;
         let complete: Vec<usize> = complete
             .into_iter()
             .filter(|i| files.contains_key(i))
             .collect();
-        let n_samples: usize = by_file.iter().map(Vec::len).sum();
         let recorded: Vec<(usize, Recorded)> = complete.iter().map(|i| (*i, files[i])).collect();
         let windows: Vec<analysis::tracking::WindowSpec> = recorded
             .iter()
@@ -809,22 +808,53 @@ impl SweepRun {
             (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64,
             &rig_model::WingMomentum::new(&plan.rig)?,
         )?;
-        let static_mode =
-            StaticLoadMode::from_key(&plan.cfg.static_load).map_err(anyhow::Error::msg)?;
-        let poses = match static_mode {
-            StaticLoadMode::Model => PoseRecord::read(
+        // One pass over the recording: each window's statistics (and, for the built-in rig,
+        // its truth terms by replay) as soon as the window is complete.
+        let model = static_model(plan)?;
+        let spans: Vec<analysis::stream::WindowSpan> = recorded
+            .iter()
+            .map(|(_, rec)| analysis::stream::WindowSpan {
+                file_index: rec.file_index,
+                from_ns: rec.window_ns.0,
+                to_ns: rec.window_ns.1,
+            })
+            .collect();
+        let mut stats: Vec<Option<WindowStats>> = vec![None; recorded.len()];
+        let mut replays: Vec<Option<decompose::Replayed>> = Vec::new();
+        replays.resize_with(recorded.len(), || None);
+        let replay_truth = !self.external_rig;
+        let streamed = analysis::stream::stream_windows(
+            &bag_dir,
+            &self.topics.wrench_batch,
+            model.is_some().then_some(self.topics.joint_state_batch.as_str()),
+            &spans,
+            |k, data| {
+                let (i, rec) = &recorded[k];
+                stats[k] = Some(window_stats(plan, *i, rec, data, model.as_ref())?);
+                if replay_truth {
+                    replays[k] = Some(decompose::replay(plan, *i, rec, data.samples)?);
+                }
+                Ok(())
+            },
+        )?;
+        let n_samples = streamed.samples;
+        let stats: Vec<WindowStats> = stats.into_iter().flatten().collect();
+        anyhow::ensure!(
+            stats.len() == recorded.len(),
+            "the recording did not hand out every condition's window"
+        );
+        let poses = match model {
+            // Only the tare reports: the joint states were read with the samples.
+            Some(_) => PoseRecord::read(
                 &bag_dir,
-                &self.topics.joint_state_batch,
+                "",
                 &self.topics.diagnostics,
                 &self.topics.status_name,
-                &recorded
-                    .iter()
-                    .map(|(_, r)| r.window_ns)
-                    .collect::<Vec<_>>(),
+                &[],
             )?,
-            StaticLoadMode::None => PoseRecord::default(),
+            None => PoseRecord::default(),
         };
-        let results = analyse(plan, &recorded, &by_file, &tracking, &poses)?;
+        let results = analyse_windows(plan, &recorded, &stats, &tracking, &poses)?;
         let partial = complete.len() < plan.conditions.len();
         let mut header = vec![
             format!("sweep `{}` from {}", plan.cfg.name, plan.source),
@@ -895,7 +925,8 @@ impl SweepRun {
             + &analysis::corrections::render_drift_markdown(&results);
         if !self.external_rig && !results.is_empty() {
             // The built-in rig's truth, by replay (see `decompose`).
-            let d = decompose::decompose(plan, &recorded, &by_file, &results)?;
+            let replays: Vec<decompose::Replayed> = replays.into_iter().flatten().collect();
+            let d = decompose::decompose(plan, &recorded, replays, &results)?;
             report.push('\n');
             report.push_str(&decompose::render_markdown(&d, &results));
             write_atomic(
@@ -940,12 +971,77 @@ fn unix_s() -> u64 {
         .map_or(0, |d| d.as_secs())
 }
 
+/// What the analysis keeps of one condition's averaging window, computed once from its
+/// samples (and joint states) while the recording streams past ([`analysis::stream`]).
+#[derive(Debug, Clone, Copy)]
+pub struct WindowStats {
+    /// Mean and quality of the window's samples.
+    pub window: analysis::Window,
+    /// Rig time halfway between its first and its last sample (ns).
+    pub mid_ns: f64,
+    /// With `static_load = "model"`: the mean static load of the wings at the recorded joint
+    /// angles over the window (sensor frame), before the tare pose's is taken off.
+    pub static_at_joints: Option<[f64; 6]>,
+}
+
+/// The [`WindowStats`] of condition `c` recorded as `rec` from its window's data.
+pub fn window_stats(
+    plan: &SweepPlan,
+    i: usize,
+    rec: &Recorded,
+    data: analysis::stream::WindowData<'_>,
+    model: Option<&analysis::static_load::StaticModel>,
+) -> anyhow::Result<WindowStats> {
+    let c = &plan.conditions[i];
+    let dt_ns = (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64;
+    let (from, to) = rec.window_ns;
+    let samples = data.samples;
+    let window = analysis::window(&c.name, samples, from, to, dt_ns)?;
+    // The mean of a linear drift over the window is its value at the window's middle:
+    // halfway between its first and its last sample.
+    let (lo, hi) = (
+        samples.partition_point(|s| s.t_ns < from),
+        samples.partition_point(|s| s.t_ns < to),
+    );
+    let mid_ns = (samples[lo].t_ns + samples[hi - 1].t_ns) as f64 * 0.5;
+    let static_at_joints = model
+        .map(|m| {
+            analysis::static_load::window_static_mean(
+                &c.name,
+                samples,
+                data.joints,
+                rec.window_ns,
+                m,
+                None,
+            )
+        })
+        .transpose()?;
+    Ok(WindowStats {
+        window,
+        mid_ns,
+        static_at_joints,
+    })
+}
+
+/// The static-load model of a plan, if its analysis takes the static load out.
+fn static_model(plan: &SweepPlan) -> anyhow::Result<Option<analysis::static_load::StaticModel>> {
+    use analysis::static_load::{StaticLoadMode, StaticModel};
+    Ok(
+        match StaticLoadMode::from_key(&plan.cfg.static_load).map_err(anyhow::Error::msg)? {
+            StaticLoadMode::Model => Some(StaticModel::new(&plan.rig)?),
+            StaticLoadMode::None => None,
+        },
+    )
+}
+
 /// Analyse the complete conditions of `plan` (index and record) from the recorded samples
 /// (per bag file, in time order), each over the window its record names; `tracking` holds
 /// each one's tracking error and periodicity ([`analysis::tracking::track_windows`]). With
 /// `static_load = "model"` the wings' static load at the recorded joint angles (`poses`) is
 /// taken out of every sample first; with `drift_block > 0` the baseline's drift between its
-/// repeats is taken out of the means (`analysis::drift`).
+/// repeats is taken out of the means (`analysis::drift`). The in-memory form of what
+/// [`SweepRun::finish`] does streaming ([`analysis::stream::stream_windows`],
+/// [`analyse_windows`]); both give the same bits.
 pub fn analyse(
     plan: &SweepPlan,
     complete: &[(usize, Recorded)],
@@ -953,39 +1049,52 @@ pub fn analyse(
     tracking: &[Result<analysis::tracking::Tracking, analysis::tracking::TrackingError>],
     poses: &PoseRecord,
 ) -> anyhow::Result<Vec<ConditionResult>> {
+    let model = static_model(plan)?;
+    let stats = complete
+        .iter()
+        .map(|(i, rec)| {
+            let data = analysis::stream::WindowData {
+                samples: by_file.get(rec.file_index).map_or(&[][..], Vec::as_slice),
+                joints: poses
+                    .joints
+                    .get(rec.file_index)
+                    .map_or(&[][..], Vec::as_slice),
+            };
+            window_stats(plan, *i, rec, data, model.as_ref())
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    analyse_windows(plan, complete, &stats, tracking, poses)
+}
+
+/// [`analyse`] from each complete condition's [`WindowStats`] (`stats[k]` of `complete[k]`);
+/// of `poses` only the tare reports are used.
+pub fn analyse_windows(
+    plan: &SweepPlan,
+    complete: &[(usize, Recorded)],
+    stats: &[WindowStats],
+    tracking: &[Result<analysis::tracking::Tracking, analysis::tracking::TrackingError>],
+    poses: &PoseRecord,
+) -> anyhow::Result<Vec<ConditionResult>> {
     use analysis::corrections::Corrections;
     use analysis::drift::{DriftPoint, linear_drift};
-    use analysis::static_load::{self as sl, StaticModel};
-    let dt_ns = (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64;
+    use analysis::static_load::{self as sl, StaticLoadMode};
     // The fly of the prediction has the rig's joint spacing relative to the wing length.
     let qs = QsModel::new(time_base::fly_prediction_config(&plan.rig, &plan.pair))?;
     let n_qs = 1000;
     let mode = StaticLoadMode::from_key(&plan.cfg.static_load).map_err(anyhow::Error::msg)?;
-    let model = match mode {
-        StaticLoadMode::Model => Some(StaticModel::new(&plan.rig)?),
-        StaticLoadMode::None => None,
-    };
+    let model = static_model(plan)?;
     let mut inputs = Vec::with_capacity(complete.len());
     // Per input: static load and drift subtracted (sensor frame), corrections, extra defect.
     let mut statics = Vec::with_capacity(complete.len());
     let mut corr = Vec::with_capacity(complete.len());
     let mut defects: Vec<Option<String>> = Vec::with_capacity(complete.len());
     // The baseline (global wingbeat, condition 0) must be complete for increments.
-    for &(i, rec) in complete {
+    for (&(i, rec), st) in complete.iter().zip(stats) {
         let c = &plan.conditions[i];
-        let (from, to) = rec.window_ns;
-        let samples = by_file.get(rec.file_index).map_or(&[][..], Vec::as_slice);
-        let mut window = analysis::window(&c.name, samples, from, to, dt_ns)?;
-        // The mean of a linear drift over the window is its value at the window's middle:
-        // halfway between its first and its last sample.
-        let (lo, hi) = (
-            samples.partition_point(|s| s.t_ns < from),
-            samples.partition_point(|s| s.t_ns < to),
-        );
-        let mid_ns = (samples[lo].t_ns + samples[hi - 1].t_ns) as f64 * 0.5;
+        let mut window = st.window;
         let mut k = Corrections {
             static_load: mode.name().into(),
-            window_mid_s: mid_ns * 1e-9,
+            window_mid_s: st.mid_ns * 1e-9,
             ..Corrections::default()
         };
         let mut defect = None;
@@ -1005,18 +1114,13 @@ pub fn analyse(
             if !reported {
                 k.note = Some("the rig reported no tare state: its untared zero assumed".into());
             }
-            let joints = poses
-                .joints
-                .get(rec.file_index)
-                .map_or(&[][..], Vec::as_slice);
-            removed = sl::window_static_mean(
-                &c.name,
-                samples,
-                joints,
-                rec.window_ns,
-                model,
-                tare.as_ref().map(|t| &t.1),
-            )?;
+            // As `sl::window_static_mean` with the tare pose: the mean at the joints, minus
+            // the load at the tare pose.
+            let at_joints = st
+                .static_at_joints
+                .ok_or_else(|| anyhow::anyhow!("condition `{}`: no static load", c.name))?;
+            let at_tare = tare.as_ref().map_or([0.0; 6], |t| model.sensor(&t.1));
+            removed = std::array::from_fn(|i| at_joints[i] - at_tare[i]);
             for (m, r) in window.mean.iter_mut().zip(&removed) {
                 *m -= r;
             }
@@ -1280,17 +1384,6 @@ fn open_for_resume(bag_dir: &Path, plan: &SweepPlan) -> anyhow::Result<(BagWrite
     check_records_match(bag_dir, plan)?;
     let done = complete_conditions(bag_dir)?.into_keys().collect();
     Ok((BagWriter::append(bag_dir)?, done))
-}
-
-/// Each complete condition's wrench samples, from the file its `condition/NNN` record is in
-/// (a condition cut off by a kill may have left samples in an earlier file).
-/// Complete conditions and the samples of every file of a bag.
-type RecordedSamples = (BTreeMap<usize, Recorded>, Vec<Vec<analysis::Sample>>);
-
-fn wrench_samples(bag_dir: &Path, topic: &str) -> anyhow::Result<RecordedSamples> {
-    let files = complete_conditions(bag_dir)?;
-    let by_file = analysis::read_samples_by_file(bag_dir, topic)?;
-    Ok((files, by_file))
 }
 
 #[cfg(test)]
