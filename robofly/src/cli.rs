@@ -251,6 +251,12 @@ pub struct SweepArgs {
           value_parser = clap::value_parser!(u16).range(1..=256),
           conflicts_with_all = ["resume", "shard", "external_rig"])]
     pub jobs: u16,
+    /// ROS 2 arguments, last on the line, as rclcpp takes them: `-r __ns:=/NS` (the external
+    /// rig's namespace, overrides --namespace), `-r __node:=NAME` (the controller node's
+    /// name), `-p use_sim_time:=true|false`; `--` ends them.
+    #[arg(long = "ros-args", num_args = 0.., allow_hyphen_values = true, value_name = "ARGS",
+          requires = "external_rig")]
+    pub ros_args: Option<Vec<String>>,
 }
 
 /// `robofly merge`.
@@ -299,6 +305,15 @@ pub struct RigArgs {
     /// Stop after this much rig time (s); default: until SIGINT/SIGTERM.
     #[arg(long, value_parser = positive_seconds)]
     pub max_time_s: Option<f64>,
+    /// Publish `/clock` (rig time = wall time) in real time too; a lock-step rig always
+    /// publishes it (it is the time source).
+    #[arg(long)]
+    pub clock: bool,
+    /// ROS 2 arguments, last on the line, as rclcpp takes them: `-r __ns:=/NS` (overrides
+    /// --namespace), `-r __node:=NAME` (default `rig`), `-p use_sim_time:=true|false`
+    /// (true needs --lock-step: the rig is then the /clock source); `--` ends them.
+    #[arg(long = "ros-args", num_args = 0.., allow_hyphen_values = true, value_name = "ARGS")]
+    pub ros_args: Option<Vec<String>>,
 }
 
 fn positive_seconds(s: &str) -> Result<f64, String> {
@@ -482,6 +497,54 @@ pub struct ValidateSeedArgs {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ros_args_are_a_trailing_group() {
+        let cli = Cli::try_parse_from([
+            "robofly",
+            "rig",
+            "--lock-step",
+            "--ros-args",
+            "-r",
+            "__ns:=/a",
+            "-p",
+            "use_sim_time:=true",
+            "--max-time-s",
+            "2",
+        ])
+        .unwrap();
+        let Command::Rig(r) = cli.command else {
+            panic!("not rig")
+        };
+        assert!(r.lock_step && r.max_time_s.is_none());
+        // Everything after --ros-args is a ROS argument (rcl rejects the stray flag later).
+        assert_eq!(
+            r.ros_args.unwrap(),
+            [
+                "-r",
+                "__ns:=/a",
+                "-p",
+                "use_sim_time:=true",
+                "--max-time-s",
+                "2"
+            ]
+        );
+        let cli = Cli::try_parse_from([
+            "robofly",
+            "sweep",
+            "s.toml",
+            "--external-rig",
+            "--ros-args",
+            "-r",
+            "__node:=c",
+        ])
+        .unwrap();
+        let Command::Sweep(s) = cli.command else {
+            panic!("not sweep")
+        };
+        assert_eq!(s.ros_args.unwrap(), ["-r", "__node:=c"]);
+        assert!(Cli::try_parse_from(["robofly", "sweep", "s.toml", "--ros-args"]).is_err());
+    }
 
     #[test]
     fn counts_name_the_unit_and_range() {

@@ -10,6 +10,7 @@ use anyhow::Context as _;
 use kinematics::wingbeat::Wing;
 
 use crate::cli::{RigArgs, TransportChoice};
+use crate::interface::ros_args::RosArgs;
 use crate::rig::{ClockMode, RigNodeConfig};
 use crate::topics::Topics;
 use crate::transport::TransportKind;
@@ -28,16 +29,36 @@ pub fn run(args: &RigArgs) -> anyhow::Result<()> {
             rig.load_calibration(wing, &t, &file.display().to_string())?;
         }
     }
-    let topics = Topics::new(&args.namespace)
-        .with_context(|| format!("--namespace {:?}", args.namespace))?;
+    let ros = RosArgs::parse(args.ros_args.as_deref().unwrap_or_default(), "rig")?;
+    let namespace = ros.namespace.as_deref().unwrap_or(&args.namespace);
+    let topics = Topics::new(namespace).with_context(|| format!("--namespace {namespace:?}"))?;
+    match (ros.use_sim_time, args.lock_step) {
+        (Some(true), false) => anyhow::bail!(
+            "--ros-args -p use_sim_time:=true: a real-time rig steps on the wall clock; start it \
+             with --lock-step (it is then the /clock source)"
+        ),
+        (Some(false), true) => anyhow::bail!(
+            "--ros-args -p use_sim_time:=false: a lock-step rig stamps everything with simulated \
+             time (it is the /clock source); drop --lock-step or use use_sim_time:=true"
+        ),
+        _ => {}
+    }
+    let node_name = ros.node_name.clone().unwrap_or_else(|| "rig".into());
+    let geometry = rig_model::RigGeometry::new(&rig);
     let cfg = RigNodeConfig {
         mode: if args.lock_step {
             ClockMode::LockStep
         } else {
             ClockMode::RealTime
         },
+        publish_clock: args.lock_step || args.clock,
         sensor_rate_hz: rig.sensor.sample_rate_hz,
         max_time_s: args.max_time_s,
+        static_transforms: topics
+            .frames
+            .static_transforms(&geometry, crate::wire::Time::default())
+            .transforms,
+        node_name: node_name.clone(),
         topics: topics.clone(),
         ..RigNodeConfig::default()
     };
@@ -51,9 +72,12 @@ pub fn run(args: &RigArgs) -> anyhow::Result<()> {
         signal_hook::flag::register(sig, stop.clone())?;
     }
     let line = format!(
-        "robofly rig: node {ns}/rig on {transport}, {mode}; ROS_DOMAIN_ID {domain}, {reach}; \
-         topics {w}, {wb}, {js}, {sp}, /diagnostics, /clock; services {bs}, {ta}, {pa}, {es}",
+        "robofly rig: node {ns}/{node_name} on {transport}, {mode}; ROS_DOMAIN_ID {domain}, \
+         {reach}; topics {w}, {wb}, {js}, {sp}, /diagnostics, /tf_static (frames {prefix}/…){clock}; \
+         services {bs}, {ta}, {pa}, {es}",
         ns = topics.namespace,
+        prefix = topics.namespace.trim_start_matches('/'),
+        clock = if cfg.publish_clock { ", /clock" } else { "" },
         transport = match kind {
             TransportKind::Ros2 => "ROS 2",
             TransportKind::Iceoryx2 => "iceoryx2 (this host)",

@@ -5,6 +5,7 @@
 //! finished, the report of the complete conditions is written, and the command exits with
 //! 130 (SIGINT) or 143 (SIGTERM); `--resume DIR` then runs only what is missing.
 
+use crate::interface::ros_args::RosArgs;
 use std::io::Write as _;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -77,7 +78,12 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
         }
     };
     if args.external_rig {
-        run.use_external_rig(&args.namespace)?;
+        let ros = RosArgs::parse(args.ros_args.as_deref().unwrap_or_default(), "controller")?;
+        run.use_external_rig(ros.namespace.as_deref().unwrap_or(&args.namespace))?;
+        run.set_controller_node(
+            ros.node_name.as_deref().unwrap_or("controller"),
+            ros.use_sim_time,
+        );
     }
     if let Some(sh) = args.shard {
         run.set_shard(sh)?;

@@ -27,6 +27,11 @@ pub struct StreamConfig {
     pub connect_timeout_s: f64,
     /// The rig's topic and service names (its namespace); default `/robofly`.
     pub topics: topics::Topics,
+    /// `use_sim_time` of the controller node (`--ros-args -p use_sim_time:=…`). The
+    /// controller always stamps its setpoints in rig time; given, it is the expectation that
+    /// rig time is simulated (`true`: a lock-step rig, the `/clock` source) or wall time
+    /// (`false`: a real-time rig), and a rig of the other kind is an error. `None`: either.
+    pub use_sim_time: Option<bool>,
 }
 
 impl Default for StreamConfig {
@@ -38,6 +43,7 @@ impl Default for StreamConfig {
             rig_timeout_s: 20.0,
             connect_timeout_s: 20.0,
             topics: topics::Topics::default(),
+            use_sim_time: None,
         }
     }
 }
@@ -45,6 +51,18 @@ impl Default for StreamConfig {
 /// Errors of streaming.
 #[derive(Debug, thiserror::Error)]
 pub enum StreamError {
+    /// The rig's clock is not the kind `use_sim_time` asks for.
+    #[error("use_sim_time:={use_sim_time}, but the rig at {namespace} runs in {rig_mode}; {hint}")]
+    TimeSource {
+        /// The parameter.
+        use_sim_time: bool,
+        /// The rig's namespace.
+        namespace: String,
+        /// `lock-step (simulated time)` or `real time (wall clock)`.
+        rig_mode: &'static str,
+        /// What to change.
+        hint: &'static str,
+    },
     /// A setpoint broke a limit; nothing beyond it was sent.
     #[error(transparent)]
     Safety(#[from] super::SafetyError),
@@ -402,6 +420,24 @@ impl<T: Transport> Controller<T> {
             });
         }
         let rig = self.begin(seg)?;
+        if let Some(sim) = self.cfg.use_sim_time
+            && sim != rig.lockstep
+        {
+            return Err(StreamError::TimeSource {
+                use_sim_time: sim,
+                namespace: self.cfg.topics.namespace.clone(),
+                rig_mode: if rig.lockstep {
+                    "lock-step (simulated time, it publishes /clock)"
+                } else {
+                    "real time (wall clock)"
+                },
+                hint: if sim {
+                    "start the rig with --lock-step, or drop use_sim_time:=true"
+                } else {
+                    "use use_sim_time:=true against a lock-step rig"
+                },
+            });
+        }
         let dt_ns = (1e9 / self.cfg.control_rate_hz).round() as i64;
         let lookahead_ns = (self.cfg.lookahead_s * 1e9).round() as i64;
         // A lock-step rig starts the segment where the timeline puts it; a real-time rig runs

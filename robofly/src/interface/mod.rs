@@ -1,8 +1,11 @@
 //! The rig interface: ROS 2 message types ([`wire`]), topic and service names with their QoS
 //! ([`topics`]), the joint-space types both ends share ([`joint`]) and the transports that
-//! move messages ([`transport`]: ROS 2, iceoryx2, in-memory).
+//! move messages ([`transport`]: ROS 2, iceoryx2, in-memory), and the rig's coordinate frames
+//! on `/tf_static` ([`frames`]), and the `--ros-args` the nodes accept ([`ros_args`]).
 
+pub mod frames;
 pub mod joint;
+pub mod ros_args;
 pub mod topics;
 pub mod transport;
 pub mod wire;

@@ -7,6 +7,7 @@
 //! `/diagnostics` are global, as ROS defines them. The constants below are the names in the
 //! default namespace.
 
+use crate::interface::frames::Frames;
 use crate::transport::{Qos, TransportError, check_name};
 
 /// The names of one rig's topics and services.
@@ -36,10 +37,17 @@ pub struct Topics {
     pub emergency_stop: String,
     /// Name of the rig's diagnostic status (`<namespace without leading />/rig`).
     pub status_name: String,
+    /// `tf2_msgs/msg/TFMessage`, latched (global `/tf_static`).
+    pub tf_static: String,
+    /// The rig's coordinate frames (`<namespace without leading />/ft_sensor`, …).
+    pub frames: Frames,
 }
 
 impl Topics {
-    /// The names under `namespace` (absolute; `/` alone is not allowed).
+    /// The names under `namespace` (absolute; `/` alone is not allowed). They are relative
+    /// names of the interface (`wrench`, `rig/tare`, status `rig`), not private names of the
+    /// node: renaming the node (`--ros-args -r __node:=NAME`) does not move them, as in
+    /// rclcpp.
     pub fn new(namespace: &str) -> Result<Self, TransportError> {
         let ns = namespace.trim_end_matches('/');
         check_name(ns)?;
@@ -57,6 +65,8 @@ impl Topics {
             park: n("rig/park"),
             emergency_stop: n("rig/emergency_stop"),
             status_name: format!("{}/rig", ns.trim_start_matches('/')),
+            tf_static: TF_STATIC.to_string(),
+            frames: Frames::new(ns),
         })
     }
 }
@@ -76,6 +86,8 @@ impl Default for Topics {
             park: PARK.into(),
             emergency_stop: EMERGENCY_STOP.into(),
             status_name: "robofly/rig".into(),
+            tf_static: TF_STATIC.into(),
+            frames: Frames::new(NAMESPACE),
         }
     }
 }
@@ -111,8 +123,11 @@ pub const BEGIN_SEGMENT: &str = "/robofly/rig/begin_segment";
 pub const BEGIN_SEGMENT_TYPE: &str = "robofly_msgs/srv/BeginSegment";
 /// Service type of the three rig services.
 pub const TRIGGER: &str = "std_srvs/srv/Trigger";
-/// F/T sensor frame.
-pub const SENSOR_FRAME: &str = "ft_sensor";
+/// `tf2_msgs/msg/TFMessage`: the rig's static frames (latched).
+pub const TF_STATIC: &str = "/tf_static";
+/// F/T sensor frame of the rig in the default namespace (`<namespace>/ft_sensor` in general,
+/// [`Topics::frames`]).
+pub const SENSOR_FRAME: &str = "robofly/ft_sensor";
 
 /// Wrench: ROS 2 sensor-data QoS (BestEffort, Volatile, KeepLast(5)).
 pub const fn wrench_qos() -> Qos {
@@ -141,6 +156,11 @@ pub const fn setpoint_qos() -> Qos {
 pub const fn diagnostics_qos() -> Qos {
     Qos::reliable(10)
 }
+/// `/tf_static`: Reliable, TransientLocal, KeepLast(1), as tf2's static broadcaster (a
+/// subscriber that joins later still receives the transforms).
+pub const fn tf_static_qos() -> Qos {
+    Qos::latched(1)
+}
 /// Clock: Reliable, KeepLast(100) (a BestEffort `/clock` reader, as in rclcpp, matches).
 pub const fn clock_qos() -> Qos {
     Qos::reliable(100)
@@ -158,6 +178,8 @@ mod tests {
         assert_eq!(t.park, "/lab/rig2/rig/park");
         assert_eq!(t.diagnostics, "/diagnostics");
         assert_eq!(t.status_name, "lab/rig2/rig");
+        assert_eq!(t.frames.ft_sensor, "lab/rig2/ft_sensor");
+        assert_eq!(Topics::default().frames.ft_sensor, SENSOR_FRAME);
         assert!(Topics::new("rig2").is_err());
         assert!(Topics::new("/").is_err());
         assert!(Topics::new("/a b").is_err());

@@ -83,6 +83,13 @@ pub struct RigNodeConfig {
     pub authorized_writer: Option<WriterId>,
     /// Topic and service names (the rig's namespace); default `/robofly`.
     pub topics: topics::Topics,
+    /// Transforms published once, latched, on `/tf_static` when the node starts (stamped with
+    /// the rig's start time); empty: no `/tf_static` publisher.
+    /// [`crate::interface::frames::Frames::static_transforms`] builds them from a rig
+    /// configuration.
+    pub static_transforms: Vec<TransformStamped>,
+    /// Name of the ROS 2 node (in the namespace of `topics`); default `rig`.
+    pub node_name: String,
 }
 
 impl Default for RigNodeConfig {
@@ -109,6 +116,8 @@ impl Default for RigNodeConfig {
             keep_samples: false,
             authorized_writer: None,
             topics: topics::Topics::default(),
+            static_transforms: Vec::new(),
+            node_name: "rig".into(),
         }
     }
 }
@@ -207,6 +216,7 @@ struct Endpoints {
     joints: Box<dyn Publisher<JointState>>,
     diagnostics: Box<dyn Publisher<DiagnosticArray>>,
     clock: Option<Box<dyn Publisher<Clock>>>,
+    tf_static: Option<Box<dyn Publisher<TFMessage>>>,
     setpoints: Box<dyn Subscriber<JointTrajectory>>,
     begin: Box<dyn ServiceServer<BeginSegmentRequest, BeginSegmentResponse>>,
     tare: Box<dyn ServiceServer<TriggerRequest, TriggerResponse>>,
@@ -226,6 +236,11 @@ impl Endpoints {
                 Some(t.clock_publisher(topics::clock_qos())?)
             } else {
                 None
+            },
+            tf_static: if cfg.static_transforms.is_empty() {
+                None
+            } else {
+                Some(t.publisher(&n.tf_static, topics::tf_static_qos())?)
             },
             setpoints: t.subscriber(&n.joint_setpoints, topics::setpoint_qos())?,
             begin: t.service_server(&n.begin_segment, topics::BEGIN_SEGMENT_TYPE)?,
@@ -348,7 +363,7 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
             batch: WrenchBatch {
                 header: Header {
                     stamp: Time::default(),
-                    frame_id: topics::SENSOR_FRAME.into(),
+                    frame_id: cfg.topics.frames.ft_sensor.clone(),
                 },
                 sample_period_ns: dt_ns as u32,
                 first_index: 0,
@@ -377,6 +392,7 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
     /// move parks them first (smoothly, `stop_time_s`), then returns.
     pub fn run(mut self, stop: &AtomicBool) -> Result<RigReport, RigError> {
         let t0_ns = self.now_ns;
+        self.publish_tf_static()?;
         self.publish_clock(true)?;
         let mut parking = false;
         loop {
@@ -847,7 +863,7 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
         let _ = self.io.wrench.publish(&WrenchStamped {
             header: Header {
                 stamp,
-                frame_id: topics::SENSOR_FRAME.into(),
+                frame_id: self.batch.header.frame_id.clone(),
             },
             wrench,
         });
@@ -935,6 +951,22 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
         }
         self.outbox.drain(..sent);
         Ok(self.outbox.is_empty())
+    }
+
+    /// Publish the static transforms once (latched: the writer keeps them for readers that
+    /// join later).
+    fn publish_tf_static(&mut self) -> Result<(), RigError> {
+        let Some(p) = self.io.tf_static.as_mut() else {
+            return Ok(());
+        };
+        let mut msg = TFMessage {
+            transforms: self.cfg.static_transforms.clone(),
+        };
+        for t in &mut msg.transforms {
+            t.header.stamp = Time::from_nanos(self.now_ns);
+        }
+        p.publish(&msg)?;
+        Ok(())
     }
 
     /// Publish `/clock` when its period has passed (or `force`); in lock-step while waiting,
@@ -1078,7 +1110,11 @@ pub fn run_rig_sim(
     }
     match kind {
         crate::transport::TransportKind::Ros2 => go(
-            crate::transport::ros2::Ros2Transport::create("rig", net)?,
+            crate::transport::ros2::Ros2Transport::create_node(
+                &cfg.topics.namespace,
+                &cfg.node_name,
+                net,
+            )?,
             &mut backend,
             cfg,
             &stop,

@@ -331,6 +331,10 @@ pub struct SweepRun {
     bag: Option<BagWriter>,
     /// Run against a rig node already on the graph instead of the built-in one.
     external_rig: bool,
+    /// Name of the controller's ROS 2 node.
+    controller_node: String,
+    /// `use_sim_time` of the controller.
+    use_sim_time: Option<bool>,
     /// The rig's topic names.
     topics: crate::topics::Topics,
     /// Conditions already complete in the bag (from an earlier, interrupted run).
@@ -391,6 +395,8 @@ impl SweepRun {
             out_dir: out_dir.to_path_buf(),
             bag: Some(bag),
             external_rig: false,
+            controller_node: "controller".into(),
+            use_sim_time: None,
             topics: crate::topics::Topics::default(),
             done_before: Vec::new(),
             on_condition: None,
@@ -423,6 +429,8 @@ impl SweepRun {
             out_dir: out_dir.to_path_buf(),
             bag: Some(bag),
             external_rig: false,
+            controller_node: "controller".into(),
+            use_sim_time: None,
             topics: crate::topics::Topics::default(),
             done_before,
             on_condition: None,
@@ -548,6 +556,13 @@ impl SweepRun {
         &self.out_dir
     }
 
+    /// Name the controller's ROS 2 node (default `controller`, in the rig's namespace) and
+    /// set its `use_sim_time` ([`StreamConfig::use_sim_time`]).
+    pub fn set_controller_node(&mut self, name: &str, use_sim_time: Option<bool>) {
+        self.controller_node = name.into();
+        self.use_sim_time = use_sim_time;
+    }
+
     /// Stream to a rig node that is already on the graph under `namespace` (`robofly rig`,
     /// or a real RoboFly driver implementing docs/ros2-interface.md) instead of starting the
     /// built-in one.
@@ -593,13 +608,18 @@ impl SweepRun {
         let scfg = StreamConfig {
             control_rate_hz: self.plan.cfg.control_rate_hz,
             topics: self.topics.clone(),
+            use_sim_time: self.use_sim_time,
             ..StreamConfig::default()
         };
         let result = match kind {
-            TransportKind::Ros2 => crate::transport::ros2::Ros2Transport::create("controller", net)
-                .map_err(StreamError::from)
-                .and_then(|t| Controller::new(t, scfg, session))
-                .map(|c| self.drive(c, kind, net, stop)),
+            TransportKind::Ros2 => crate::transport::ros2::Ros2Transport::create_node(
+                &self.topics.namespace,
+                &self.controller_node,
+                net,
+            )
+            .map_err(StreamError::from)
+            .and_then(|t| Controller::new(t, scfg, session))
+            .map(|c| self.drive(c, kind, net, stop)),
             TransportKind::Iceoryx2 => {
                 crate::transport::iox::IoxTransport::create("robofly_controller")
                     .map_err(StreamError::from)
@@ -626,6 +646,12 @@ impl SweepRun {
             mode: ClockMode::LockStep,
             sensor_rate_hz: plan.rig.sensor.sample_rate_hz,
             authorized_writer: Some(ctl.setpoint_writer()),
+            static_transforms: crate::interface::frames::Frames::new(crate::topics::NAMESPACE)
+                .static_transforms(
+                    &rig_model::RigGeometry::new(&plan.rig),
+                    crate::wire::Time::default(),
+                )
+                .transforms,
             ..RigNodeConfig::default()
         };
         let park = node_cfg.park_pose;

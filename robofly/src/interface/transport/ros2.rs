@@ -122,11 +122,21 @@ impl Ros2Transport {
     /// ros2-client reads `ROS_DISTRO` and warns when it is unset; `robofly`'s `main` sets it
     /// once before any thread starts ([`set_ros_distro_before_threads`]).
     pub fn create(node_name: &str, net: NetworkConfig) -> Result<Self, TransportError> {
+        Self::create_node(crate::topics::NAMESPACE, node_name, net)
+    }
+
+    /// Create a participant and a node `<namespace>/<node_name>` with `net` (`namespace`
+    /// absolute, e.g. `/rig2`).
+    pub fn create_node(
+        namespace: &str,
+        node_name: &str,
+        net: NetworkConfig,
+    ) -> Result<Self, TransportError> {
         let dp = participant(net, node_name)?;
         let ctx = Context::from_domain_participant(dp)
             .map_err(|e| create_err("context", node_name, e))?;
         let name =
-            NodeName::new("/robofly", node_name).map_err(|e| create_err("node", node_name, e))?;
+            NodeName::new(namespace, node_name).map_err(|e| create_err("node", node_name, e))?;
         let mut node = ctx
             .new_node(name, NodeOptions::new().enable_rosout(false))
             .map_err(|e| create_err("node", node_name, e))?;

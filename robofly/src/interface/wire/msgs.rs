@@ -110,6 +110,59 @@ pub struct WrenchStamped {
 }
 ros_message!(WrenchStamped, "geometry_msgs", "WrenchStamped");
 
+/// `geometry_msgs/msg/Quaternion`: a rotation as a unit quaternion.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Quaternion {
+    /// x (vector part).
+    pub x: f64,
+    /// y (vector part).
+    pub y: f64,
+    /// z (vector part).
+    pub z: f64,
+    /// w (scalar part).
+    pub w: f64,
+}
+
+impl Default for Quaternion {
+    /// The identity rotation (`w = 1`, as the `.msg` default).
+    fn default() -> Self {
+        Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        }
+    }
+}
+
+/// `geometry_msgs/msg/Transform`: the pose of a child frame in its parent frame.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Transform {
+    /// Child origin in parent coordinates (m).
+    pub translation: Vector3,
+    /// Child axes relative to the parent axes.
+    pub rotation: Quaternion,
+}
+
+/// `geometry_msgs/msg/TransformStamped`: `header.frame_id` is the parent frame.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct TransformStamped {
+    /// Time and parent frame.
+    pub header: Header,
+    /// Child frame.
+    pub child_frame_id: String,
+    /// Child pose in the parent frame.
+    pub transform: Transform,
+}
+
+/// `tf2_msgs/msg/TFMessage`: transforms (`/tf`, `/tf_static`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct TFMessage {
+    /// The transforms.
+    pub transforms: Vec<TransformStamped>,
+}
+ros_message!(TFMessage, "tf2_msgs", "TFMessage");
+
 /// `sensor_msgs/msg/JointState`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct JointState {

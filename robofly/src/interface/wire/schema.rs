@@ -21,6 +21,22 @@ const DEFINITIONS: &[(&str, &str)] = &[
         "std_msgs/Header header\ngeometry_msgs/Wrench wrench\n",
     ),
     (
+        "geometry_msgs/Quaternion",
+        "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n",
+    ),
+    (
+        "geometry_msgs/Transform",
+        "geometry_msgs/Vector3 translation\ngeometry_msgs/Quaternion rotation\n",
+    ),
+    (
+        "geometry_msgs/TransformStamped",
+        "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/Transform transform\n",
+    ),
+    (
+        "tf2_msgs/TFMessage",
+        "geometry_msgs/TransformStamped[] transforms\n",
+    ),
+    (
         "sensor_msgs/JointState",
         "std_msgs/Header header\nstring[] name\nfloat64[] position\nfloat64[] velocity\nfloat64[] effort\n",
     ),
@@ -123,6 +139,7 @@ mod tests {
         assert!(!Clock::schema_text().is_empty());
         assert!(!WrenchBatch::schema_text().is_empty());
         assert!(!ActuatorTrajectory::schema_text().is_empty());
+        assert!(!TFMessage::schema_text().is_empty());
     }
 
     #[test]
