@@ -168,11 +168,36 @@ pub enum Command {
     /// Run the simulated rig as a long-running ROS 2 (or iceoryx2) node that any controller —
     /// `robofly sweep --external-rig` or a lab's own node — can drive.
     Rig(RigArgs),
+    /// Record a rig's interface topics (ROS 2) to a rosbag2 folder until SIGINT/SIGTERM.
+    Record(RecordArgs),
     /// Inspect or repair a recording (rosbag2 folder).
     Bag(BagArgs),
     /// Combine the run folders of a sharded sweep (`sweep --shard I/N`) into one and report it
     /// as the unsharded sweep.
     Merge(MergeArgs),
+}
+
+/// `robofly record`.
+#[derive(Debug, Args)]
+pub struct RecordArgs {
+    /// The bag folder to create (rosbag2: metadata.yaml + .mcap).
+    #[arg(long, short)]
+    pub out: PathBuf,
+    /// Namespace of the rig whose topics to record.
+    #[arg(long, default_value = "/robofly")]
+    pub namespace: String,
+    /// Exit with an error if the rig reported a fault (diagnostics level ERROR: underrun,
+    /// silent controller, emergency stop, foreign setpoints; or a latched fault) while
+    /// recording.
+    #[arg(long)]
+    pub fail_on_fault: bool,
+    /// How long to wait for the rig's publishers (wall s).
+    #[arg(long, default_value_t = 20.0, value_parser = positive_seconds)]
+    pub connect_timeout_s: f64,
+    /// ROS 2 arguments, last on the line: `-r __ns:=/NS` (overrides --namespace),
+    /// `-r __node:=NAME` (default `recorder`); `--` ends them.
+    #[arg(long = "ros-args", num_args = 0.., allow_hyphen_values = true, value_name = "ARGS")]
+    pub ros_args: Option<Vec<String>>,
 }
 
 /// `robofly bag`.

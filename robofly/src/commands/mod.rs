@@ -8,6 +8,7 @@ pub use common::describe as describe_maneuver;
 pub mod fit;
 pub mod maneuver;
 pub mod predict;
+pub mod record;
 pub mod rig;
 pub mod scale;
 pub mod sweep;
@@ -24,6 +25,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Sweep(a) => sweep::run(&a),
         Command::Bag(a) => bag::run(&a),
         Command::Rig(a) => rig::run(&a),
+        Command::Record(a) => record::run(&a),
         Command::Merge(a) => sweep::merge(&a),
     }
 }

@@ -574,6 +574,11 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
                     _ => &mut self.io.estop,
                 };
                 srv.respond(id, resp)?;
+                if k == 2 {
+                    // A lock-step rig stands still after an emergency stop: say so now.
+                    let d = self.diagnostics();
+                    self.outbox.push(Outgoing::Diagnostics(d));
+                }
             }
         }
         Ok(())

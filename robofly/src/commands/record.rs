@@ -1,0 +1,267 @@
+//! `robofly record`: record a rig's interface topics to a rosbag2 folder until SIGINT/SIGTERM,
+//! as `ros2 bag record` would, and (with `--fail-on-fault`) exit non-zero when the rig
+//! reported a fault on `/diagnostics` meanwhile.
+
+use std::io::Write as _;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::Context as _;
+
+use crate::cli::RecordArgs;
+use crate::interface::ros_args::RosArgs;
+use crate::record::BagWriter;
+use crate::topics::{self, Topics};
+use crate::transport::ros2::{NetworkConfig, Ros2Transport};
+use crate::transport::{Subscriber, Transport};
+use crate::wire::*;
+
+/// A fault the rig reported: rig time (ns) and what its status said.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fault {
+    /// Rig time of the diagnostics message (ns).
+    pub t_ns: i64,
+    /// Status message and `last_fault`.
+    pub what: String,
+}
+
+/// The first fault in a diagnostics message of the rig's status `status_name`: level ERROR,
+/// or a latched fault.
+pub fn fault_in(d: &DiagnosticArray, status_name: &str) -> Option<Fault> {
+    d.status.iter().filter(|s| s.name == status_name).find_map(|s| {
+        let value = |k: &str| s.values.iter().find(|kv| kv.key == k).map(|kv| kv.value.as_str());
+        let latched = value("fault_latched") == Some("true");
+        (s.level == DiagnosticStatus::ERROR || latched).then(|| Fault {
+            t_ns: d.header.stamp.as_nanos(),
+            what: format!(
+                "{} (state {}, last_fault {})",
+                s.message,
+                value("state").unwrap_or("?"),
+                value("last_fault").unwrap_or("?")
+            ),
+        })
+    })
+}
+
+struct Channel<M: RosMessage> {
+    topic: String,
+    sub: Box<dyn Subscriber<M>>,
+}
+
+impl<M: RosMessage> Channel<M> {
+    fn open(
+        t: &mut Ros2Transport,
+        bag: &mut BagWriter,
+        topic: &str,
+        offered: crate::transport::Qos,
+        reader: crate::transport::Qos,
+    ) -> anyhow::Result<Self> {
+        bag.add_topic::<M>(topic, &offered.rosbag2_yaml())?;
+        Ok(Channel {
+            topic: topic.into(),
+            sub: t.subscriber(topic, reader)?,
+        })
+    }
+
+    /// Write what has arrived; the messages for a closer look.
+    fn drain(
+        &mut self,
+        bag: &mut BagWriter,
+        stamp: impl Fn(&M) -> i64,
+        mut each: impl FnMut(&M),
+    ) -> anyhow::Result<usize> {
+        let mut n = 0;
+        while let Some(m) = self.sub.try_recv()? {
+            bag.write(&self.topic, stamp(&m).max(0) as u64, &m)?;
+            each(&m);
+            n += 1;
+        }
+        Ok(n)
+    }
+}
+
+/// Run `robofly record`.
+pub fn run(args: &RecordArgs) -> anyhow::Result<()> {
+    let ros = RosArgs::parse(args.ros_args.as_deref().unwrap_or_default(), "recorder")?;
+    let namespace = ros.namespace.as_deref().unwrap_or(&args.namespace);
+    let names = Topics::new(namespace).with_context(|| format!("--namespace {namespace:?}"))?;
+    let node = ros.node_name.as_deref().unwrap_or("recorder");
+    let net = NetworkConfig::from_env()?;
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, stop.clone())?;
+    }
+    let mut t = Ros2Transport::create_node(&names.namespace, node, net)?;
+    let mut bag = BagWriter::create(&args.out)
+        .with_context(|| format!("creating the bag {}", args.out.display()))?;
+    let mut batches = Channel::<WrenchBatch>::open(
+        &mut t,
+        &mut bag,
+        &names.wrench_batch,
+        topics::batch_qos(),
+        crate::transport::Qos::reliable(1000),
+    )?;
+    let mut joints = Channel::<JointState>::open(
+        &mut t,
+        &mut bag,
+        &names.joint_states,
+        topics::joint_state_qos(),
+        crate::transport::Qos::reliable(5000),
+    )?;
+    let mut setpoints = Channel::<JointTrajectory>::open(
+        &mut t,
+        &mut bag,
+        &names.joint_setpoints,
+        topics::setpoint_qos(),
+        crate::transport::Qos::reliable(1000),
+    )?;
+    let mut actuators = Channel::<ActuatorTrajectory>::open(
+        &mut t,
+        &mut bag,
+        &names.actuator_setpoints,
+        topics::setpoint_qos(),
+        crate::transport::Qos::reliable(1000),
+    )?;
+    let mut diagnostics = Channel::<DiagnosticArray>::open(
+        &mut t,
+        &mut bag,
+        &names.diagnostics,
+        topics::diagnostics_qos(),
+        crate::transport::Qos::reliable(100),
+    )?;
+    // Every rig's static frames: one latched sample per writer, kept for a late joiner.
+    let mut tf_static = Channel::<TFMessage>::open(
+        &mut t,
+        &mut bag,
+        &names.tf_static,
+        topics::tf_static_qos(),
+        crate::transport::Qos::latched(100),
+    )?;
+    // Ready once the rig's publishers have matched: nothing it publishes from now on is lost.
+    let deadline = Instant::now() + Duration::from_secs_f64(args.connect_timeout_s);
+    let wait = |what: &str, matched: &dyn Fn() -> usize| -> anyhow::Result<()> {
+        while matched() == 0 {
+            if Instant::now() >= deadline || stop.load(Ordering::Relaxed) {
+                anyhow::bail!(
+                    "no rig: nothing publishes {what} within {} s (same ROS_DOMAIN_ID and network \
+                     namespace as the rig?)",
+                    args.connect_timeout_s
+                );
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        Ok(())
+    };
+    wait(&names.wrench_batch, &|| batches.sub.matched())?;
+    wait(&names.joint_states, &|| joints.sub.matched())?;
+    wait(&names.diagnostics, &|| diagnostics.sub.matched())?;
+    let _ = writeln!(
+        std::io::stderr(),
+        "robofly record: recording {} → {}",
+        names.namespace,
+        args.out.display()
+    );
+    let mut fault: Option<Fault> = None;
+    let mut last_level: Option<u8> = None;
+    while !stop.load(Ordering::Relaxed) {
+        let mut n = batches.drain(&mut bag, |m| m.header.stamp.as_nanos(), |_| {})?;
+        n += joints.drain(&mut bag, |m| m.header.stamp.as_nanos(), |_| {})?;
+        n += setpoints.drain(&mut bag, |m| m.header.stamp.as_nanos(), |_| {})?;
+        n += actuators.drain(&mut bag, |m| m.header.stamp.as_nanos(), |_| {})?;
+        n += tf_static.drain(
+            &mut bag,
+            |m| m.transforms.first().map_or(0, |t| t.header.stamp.as_nanos()),
+            |_| {},
+        )?;
+        n += diagnostics.drain(
+            &mut bag,
+            |m| m.header.stamp.as_nanos(),
+            |d| {
+                if let Some(s) = d.status.iter().find(|s| s.name == names.status_name) {
+                    last_level = Some(s.level);
+                }
+                if fault.is_none() {
+                    fault = fault_in(d, &names.status_name);
+                }
+            },
+        )?;
+        if n == 0 {
+            // Nothing arrived: wait for the next batch (the most frequent reliable topic).
+            if let Some(m) = batches.sub.recv_timeout(Duration::from_millis(2))? {
+                bag.write(
+                    &batches.topic,
+                    m.header.stamp.as_nanos().max(0) as u64,
+                    &m,
+                )?;
+            }
+        }
+    }
+    let summary = bag.finish()?;
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "robofly record: {} messages → {}; rig status {}",
+        summary.message_counts.values().sum::<u64>(),
+        args.out.display(),
+        match (&fault, last_level) {
+            (Some(f), _) => format!("fault at t = {:.6} s: {}", f.t_ns as f64 * 1e-9, f.what),
+            (None, Some(DiagnosticStatus::OK)) => "OK".into(),
+            (None, Some(DiagnosticStatus::WARN)) => "WARN".into(),
+            (None, Some(l)) => format!("level {l}"),
+            (None, None) => "never reported".into(),
+        }
+    )?;
+    if args.fail_on_fault
+        && let Some(f) = fault
+    {
+        anyhow::bail!(
+            "the rig at {} reported a fault at t = {:.6} s: {}",
+            names.namespace,
+            f.t_ns as f64 * 1e-9,
+            f.what
+        );
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn diag(level: u8, latched: &str) -> DiagnosticArray {
+        DiagnosticArray {
+            header: Header {
+                stamp: Time::from_nanos(1_500_000_000),
+                frame_id: String::new(),
+            },
+            status: vec![DiagnosticStatus {
+                level,
+                name: "robofly/rig".into(),
+                message: "m".into(),
+                hardware_id: "robofly".into(),
+                values: vec![
+                    KeyValue {
+                        key: "fault_latched".into(),
+                        value: latched.into(),
+                    },
+                    KeyValue {
+                        key: "last_fault".into(),
+                        value: "emergency stop".into(),
+                    },
+                ],
+            }],
+        }
+    }
+
+    #[test]
+    fn errors_and_latched_faults_are_faults_of_this_rig_only() {
+        assert_eq!(fault_in(&diag(DiagnosticStatus::OK, "false"), "robofly/rig"), None);
+        assert_eq!(fault_in(&diag(DiagnosticStatus::WARN, "false"), "robofly/rig"), None);
+        let f = fault_in(&diag(DiagnosticStatus::ERROR, "false"), "robofly/rig").unwrap();
+        assert_eq!(f.t_ns, 1_500_000_000);
+        assert!(f.what.contains("emergency stop"), "{}", f.what);
+        assert!(fault_in(&diag(DiagnosticStatus::WARN, "true"), "robofly/rig").is_some());
+        assert_eq!(fault_in(&diag(DiagnosticStatus::ERROR, "true"), "rig2/rig"), None);
+    }
+}
