@@ -5,6 +5,18 @@ listen  --seconds S --out F : subscribe to the rig's rt/robofly/wrench (WrenchSt
 publish --out F             : follow rt/clock, publish JointTrajectory chunks on
                               rt/robofly/joint_setpoints (then an empty end-of-stream chunk);
                               write the sent setpoints as JSON.
+drive   --out F             : against a running real-time `robofly rig`: read /tf_static as a
+                              late joiner (TransientLocal), command a move to a pose and hold it
+                              (joint states recorded), then call the Trigger services tare, park
+                              and emergency_stop and read /diagnostics after them.
+clock   --out F             : a use_sim_time node: record /clock and the joint-state stamps
+                              until SIGINT/SIGTERM.
+
+Services use the ROS 2 naming on the wire (rq/<name>Request, rr/<name>Reply) with plain
+DataWriter/DataReader: Cyclone's Python API cannot set the RTPS related_sample_identity that
+the "enhanced" request/reply mapping carries, so the rig answers with the identity of the
+request sample itself, and this client, with one call in flight, takes the reply that follows
+its request.
 
 Types are declared here from the ROS 2 .msg definitions, with the ROS 2 DDS naming
 (`pkg::msg::dds_::Type_`) and final extensibility (XCDR1), as rmw_cyclonedds_cpp does.
@@ -108,6 +120,73 @@ class Clock(IdlStruct, typename="rosgraph_msgs::msg::dds_::Clock_"):
     clock: Time
 
 
+@dataclass
+@annotate.final
+class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
+    x: t.float64
+    y: t.float64
+    z: t.float64
+    w: t.float64
+
+
+@dataclass
+@annotate.final
+class Transform(IdlStruct, typename="geometry_msgs::msg::dds_::Transform_"):
+    translation: Vector3
+    rotation: Quaternion
+
+
+@dataclass
+@annotate.final
+class TransformStamped(IdlStruct, typename="geometry_msgs::msg::dds_::TransformStamped_"):
+    header: Header
+    child_frame_id: str
+    transform: Transform
+
+
+@dataclass
+@annotate.final
+class TFMessage(IdlStruct, typename="tf2_msgs::msg::dds_::TFMessage_"):
+    transforms: t.sequence[TransformStamped]
+
+
+@dataclass
+@annotate.final
+class KeyValue(IdlStruct, typename="diagnostic_msgs::msg::dds_::KeyValue_"):
+    key: str
+    value: str
+
+
+@dataclass
+@annotate.final
+class DiagnosticStatus(IdlStruct, typename="diagnostic_msgs::msg::dds_::DiagnosticStatus_"):
+    level: t.uint8
+    name: str
+    message: str
+    hardware_id: str
+    values: t.sequence[KeyValue]
+
+
+@dataclass
+@annotate.final
+class DiagnosticArray(IdlStruct, typename="diagnostic_msgs::msg::dds_::DiagnosticArray_"):
+    header: Header
+    status: t.sequence[DiagnosticStatus]
+
+
+@dataclass
+@annotate.final
+class TriggerRequest(IdlStruct, typename="std_srvs::srv::dds_::Trigger_Request_"):
+    structure_needs_at_least_one_member: t.uint8
+
+
+@dataclass
+@annotate.final
+class TriggerResponse(IdlStruct, typename="std_srvs::srv::dds_::Trigger_Response_"):
+    success: bool
+    message: str
+
+
 def ns(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
@@ -196,15 +275,158 @@ def publish(args):
     print(f"cyclone publish: {len(sent)} setpoints from t = {start} ns", file=sys.stderr)
 
 
+def stamp_of(t_ns):
+    return Time(t_ns // 1_000_000_000, t_ns % 1_000_000_000)
+
+
+def latched(depth):
+    return Qos(Policy.Reliability.Reliable(duration(seconds=1)),
+               Policy.Durability.TransientLocal,
+               Policy.History.KeepLast(depth))
+
+
+class Trigger:
+    """A std_srvs/srv/Trigger client on the ROS 2 wire names of service `name`."""
+
+    def __init__(self, dp, name):
+        self.name = name
+        self.req = DataWriter(dp, Topic(dp, f"rq{name}Request", TriggerRequest), qos=reliable(10))
+        self.rep = DataReader(dp, Topic(dp, f"rr{name}Reply", TriggerResponse), qos=reliable(10))
+
+    def call(self, timeout=20.0):
+        deadline = time.time() + timeout
+        while not (self.req.get_matched_subscriptions() and self.rep.get_matched_publications()):
+            if time.time() > deadline:
+                sys.exit(f"cyclone: service {self.name} not found")
+            time.sleep(0.01)
+        # The server's reply writer may match our reader a little after we see it: a request
+        # whose reply does not come is sent again (the rig's triggers are idempotent).
+        while time.time() < deadline:
+            self.req.write(TriggerRequest(0))
+            until = time.time() + 1.0
+            while time.time() < until:
+                for s in self.rep.take(N=10):
+                    if s.sample_info.valid_data:
+                        return {"success": bool(s.success), "message": s.message}
+                time.sleep(0.005)
+        sys.exit(f"cyclone: no reply from {self.name}")
+
+
+def take_valid(reader, n=1000):
+    return [s for s in reader.take(N=n) if s.sample_info.valid_data]
+
+
+def drive(args):
+    dp = DomainParticipant(args.domain)
+    ns_ = args.namespace
+    # Joined after the rig started: TransientLocal delivers the latched transforms.
+    tf = DataReader(dp, Topic(dp, "rt/tf_static", TFMessage), qos=latched(10))
+    js = DataReader(dp, Topic(dp, f"rt{ns_}/joint_states", JointState), qos=reliable(5000))
+    wr = DataReader(dp, Topic(dp, f"rt{ns_}/wrench", WrenchStamped), qos=best_effort(100))
+    diag = DataReader(dp, Topic(dp, "rt/diagnostics", DiagnosticArray), qos=reliable(100))
+    w = DataWriter(dp, Topic(dp, f"rt{ns_}/joint_setpoints", JointTrajectory), qos=reliable(100))
+    services = {k: Trigger(dp, f"{ns_}/rig/{k}") for k in ["tare", "park", "emergency_stop"]}
+    out = {"tf_static": [], "hold": [], "services": {}, "diagnostics_after_estop": None}
+    deadline = time.time() + 30
+    # The rig's time (its joint-state stamps) and the transforms.
+    now = None
+    while (now is None or not out["tf_static"]) and time.time() < deadline:
+        for s in take_valid(tf):
+            for x in s.transforms:
+                tr, q = x.transform.translation, x.transform.rotation
+                out["tf_static"].append([x.header.frame_id, x.child_frame_id,
+                                         [tr.x, tr.y, tr.z], [q.x, q.y, q.z, q.w]])
+        for s in take_valid(js):
+            now = ns(s.header.stamp)
+        time.sleep(0.01)
+    if now is None or not out["tf_static"]:
+        sys.exit("cyclone drive: no joint states or no /tf_static from the rig")
+    while not w.get_matched_subscriptions() and time.time() < deadline:
+        time.sleep(0.01)
+    time.sleep(0.3)  # let the rig's reader discover us too
+    for s in take_valid(js):
+        now = max(now, ns(s.header.stamp))
+    park = [0.0, 0.0, math.pi / 2, 0.0, 0.0, math.pi / 2]
+    target = [float(v) for v in args.target.split(",")]
+    dt = 1_000_000
+    start = (now + 500_000_000) // dt * dt
+    ramp, hold = 1000, 1500
+    pts = []
+    for k in range(ramp + hold):
+        u = min(k / ramp, 1.0)
+        s5 = 10 * u**3 - 15 * u**4 + 6 * u**5
+        pts.append([p + (q - p) * s5 for p, q in zip(park, target)])
+    for c0 in range(0, len(pts), 20):
+        chunk = [JointTrajectoryPoint(pos, [], [], [], RosDuration(0, (k - c0) * dt))
+                 for k, pos in enumerate(pts[c0:c0 + 20], start=c0)]
+        w.write(JointTrajectory(Header(stamp_of(start + c0 * dt), ""), JOINTS, chunk))
+    end = start + len(pts) * dt
+    w.write(JointTrajectory(Header(stamp_of(end), ""), JOINTS, []))
+    # The last 0.5 s of the hold, as the rig measured it.
+    hold_from = end - 500_000_000
+    out["frame_ids"] = set()
+    while time.time() < deadline:
+        for s in take_valid(js):
+            t_ns = ns(s.header.stamp)
+            if hold_from <= t_ns < end:
+                out["hold"].append([t_ns, list(s.position)])
+            now = max(now, t_ns)
+        for s in take_valid(wr):
+            out["frame_ids"].add(s.header.frame_id)
+        if now >= end:
+            break
+        time.sleep(0.005)
+    out["frame_ids"] = sorted(out["frame_ids"])
+    out["target"] = target
+    for k in ["tare", "park", "emergency_stop"]:
+        out["services"][k] = services[k].call()
+    # The diagnostics that follow the emergency stop.
+    while time.time() < deadline and out["diagnostics_after_estop"] is None:
+        for s in take_valid(diag, 100):
+            for st in s.status:
+                vals = {kv.key: kv.value for kv in st.values}
+                if st.name == f"{ns_.strip('/')}/rig" and vals.get("state") == "emergency_stop":
+                    out["diagnostics_after_estop"] = {"level": int(st.level), **vals}
+        time.sleep(0.01)
+    with open(args.out, "w") as f:
+        json.dump(out, f)
+    print(f"cyclone drive: {len(out['hold'])} held joint states, services {out['services']}",
+          file=sys.stderr)
+
+
+def clock(args):
+    import signal
+    stop = []
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
+    signal.signal(signal.SIGINT, lambda *_: stop.append(1))
+    dp = DomainParticipant(args.domain)
+    clk = DataReader(dp, Topic(dp, "rt/clock", Clock), qos=best_effort(10000))
+    # Reliable: every sample stamp arrives (a lock-step rig waits for this reader too).
+    js = DataReader(dp, Topic(dp, f"rt{args.namespace}/joint_states", JointState),
+                    qos=reliable(10000))
+    clocks, stamps = [], []
+    while not stop:
+        clocks += [ns(s.clock) for s in take_valid(clk, 10000)]
+        stamps += [ns(s.header.stamp) for s in take_valid(js, 10000)]
+        time.sleep(0.002)
+    clocks += [ns(s.clock) for s in take_valid(clk, 10000)]
+    stamps += [ns(s.header.stamp) for s in take_valid(js, 10000)]
+    with open(args.out, "w") as f:
+        json.dump({"clock": clocks, "joint_state_stamps": stamps}, f)
+    print(f"cyclone clock: {len(clocks)} /clock, {len(stamps)} joint states", file=sys.stderr)
+
+
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("mode", choices=["listen", "publish"])
+    ap.add_argument("mode", choices=["listen", "publish", "drive", "clock"])
+    ap.add_argument("--namespace", default="/robofly")
+    ap.add_argument("--target", default="0.4,0.1,1.2,-0.3,-0.1,1.9")
     ap.add_argument("--out", required=True)
     ap.add_argument("--seconds", type=float, default=3.0)
     ap.add_argument("--points", type=int, default=400)
     ap.add_argument("--domain", type=int, default=0)
     args = ap.parse_args()
-    {"listen": listen, "publish": publish}[args.mode](args)
+    {"listen": listen, "publish": publish, "drive": drive, "clock": clock}[args.mode](args)
 
 
 if __name__ == "__main__":

@@ -258,3 +258,157 @@ fn two_namespaced_rigs_side_by_side() {
         assert_eq!(results(ext), results(&own), "{ns}");
     }
 }
+
+#[test]
+fn two_rigs_named_by_ros_args_side_by_side() {
+    const TEST: &str = "two_rigs_named_by_ros_args_side_by_side";
+    if isolate(TEST) {
+        return;
+    }
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let config = repo().join("config/rig/robofly.toml").display().to_string();
+    // `-r __ns:=` as rclcpp takes it; the second rig's node is renamed too.
+    let setups = [
+        ("/a", "rig", sweep_file(tmp.path(), "a", "\"fz_up\"")),
+        ("/b", "right_rig", sweep_file(tmp.path(), "b", "\"mz\"")),
+    ];
+    let rigs: Vec<Child> = setups
+        .iter()
+        .map(|(ns, node, _)| {
+            let ns_rule = format!("__ns:={ns}");
+            let node_rule = format!("__node:={node}");
+            spawn_role(
+                TEST,
+                &[
+                    "rig",
+                    "--lock-step",
+                    "--config",
+                    &config,
+                    "--ros-args",
+                    "-r",
+                    &ns_rule,
+                    "-r",
+                    &node_rule,
+                    "-p",
+                    "use_sim_time:=true",
+                ],
+            )
+        })
+        .collect();
+    let runs: Vec<(Child, PathBuf)> = setups
+        .iter()
+        .map(|(ns, _, file)| {
+            let out = tmp.path().join(format!("ext{}", ns.replace('/', "_")));
+            let ns_rule = format!("__ns:={ns}");
+            let child = spawn_role(
+                TEST,
+                &[
+                    "sweep",
+                    &file.display().to_string(),
+                    "--external-rig",
+                    "-q",
+                    "--out",
+                    &out.display().to_string(),
+                    "--ros-args",
+                    "-r",
+                    &ns_rule,
+                    "-p",
+                    "use_sim_time:=true",
+                ],
+            );
+            (child, out)
+        })
+        .collect();
+    let outs: Vec<PathBuf> = runs
+        .into_iter()
+        .map(|(child, out)| {
+            finish(child, &out.display().to_string());
+            out
+        })
+        .collect();
+    for ((mut rig, (ns, node, _)), ext) in rigs.into_iter().zip(&setups).zip(&outs) {
+        let mut err = String::new();
+        // The node line is printed at start; read it after the clean stop below.
+        let report = {
+            let pid = rig.id().to_string();
+            assert!(
+                Command::new("kill")
+                    .args(["-TERM", &pid])
+                    .status()
+                    .unwrap()
+                    .success()
+            );
+            let status = rig.wait().expect("wait rig");
+            let mut out = String::new();
+            rig.stdout.take().unwrap().read_to_string(&mut out).unwrap();
+            rig.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+            assert!(
+                status.success(),
+                "rig {ns} exited with {status}:\n{out}\n{err}"
+            );
+            out
+        };
+        assert!(
+            err.contains(&format!("robofly rig: node {ns}/{node} ")),
+            "{ns}: the node is named by the ROS arguments:\n{err}"
+        );
+        assert!(err.contains(&format!("topics {ns}/wrench,")), "{err}");
+        assert!(err.contains(&format!("frames {}/", &ns[1..])), "{err}");
+        assert_no_crosstalk(&report, ns, results(ext).lines().count() - 1);
+        assert_eq!(results(ext).lines().count(), 4, "{ns}");
+    }
+}
+
+#[test]
+fn ros_args_that_contradict_the_clock_or_are_unknown_are_errors() {
+    let run = |args: &[&str]| {
+        let cli = robofly::cli::Cli::try_parse_from(
+            std::iter::once("robofly").chain(args.iter().copied()),
+        )
+        .expect("parses");
+        robofly::commands::run(cli.command)
+            .expect_err("refused")
+            .to_string()
+    };
+    let config = repo().join("config/rig/robofly.toml").display().to_string();
+    let e = run(&[
+        "rig",
+        "--config",
+        &config,
+        "--ros-args",
+        "-p",
+        "use_sim_time:=true",
+    ]);
+    assert!(
+        e.contains("use_sim_time:=true") && e.contains("--lock-step"),
+        "{e}"
+    );
+    let e = run(&[
+        "rig",
+        "--lock-step",
+        "--config",
+        &config,
+        "--ros-args",
+        "-p",
+        "use_sim_time:=false",
+    ]);
+    assert!(e.contains("use_sim_time:=false"), "{e}");
+    let e = run(&[
+        "rig",
+        "--config",
+        &config,
+        "--ros-args",
+        "-r",
+        "wrench:=force",
+    ]);
+    assert!(e.contains("\"wrench:=force\""), "{e}");
+    let e = run(&[
+        "rig",
+        "--config",
+        &config,
+        "--ros-args",
+        "--log-level",
+        "debug",
+    ]);
+    assert!(e.contains("\"--log-level\""), "{e}");
+}

@@ -128,7 +128,7 @@ fn ros2_cyclone_interop() {
         let mut nonzero = 0;
         for row in wrench {
             let ns = row[0].as_i64().unwrap();
-            assert_eq!(row[1], "ft_sensor");
+            assert_eq!(row[1], "robofly/ft_sensor");
             let s = samples
                 .get(&ns)
                 .unwrap_or_else(|| panic!("no rig sample at {ns}"));

@@ -221,7 +221,7 @@ fn check(r: &Run) {
         let v = &w.wrench;
         assert_eq!([v.force.x, v.force.y, v.force.z], s.force, "at {ns}");
         assert_eq!([v.torque.x, v.torque.y, v.torque.z], s.torque, "at {ns}");
-        assert_eq!(w.header.frame_id, "ft_sensor");
+        assert_eq!(w.header.frame_id, "robofly/ft_sensor");
     }
     // Joint states and diagnostics were recorded too.
     assert!(!read_topic::<JointState>(&r.dir, topics::JOINT_STATES).is_empty());

@@ -29,19 +29,27 @@ pub struct Fault {
 /// The first fault in a diagnostics message of the rig's status `status_name`: level ERROR,
 /// or a latched fault.
 pub fn fault_in(d: &DiagnosticArray, status_name: &str) -> Option<Fault> {
-    d.status.iter().filter(|s| s.name == status_name).find_map(|s| {
-        let value = |k: &str| s.values.iter().find(|kv| kv.key == k).map(|kv| kv.value.as_str());
-        let latched = value("fault_latched") == Some("true");
-        (s.level == DiagnosticStatus::ERROR || latched).then(|| Fault {
-            t_ns: d.header.stamp.as_nanos(),
-            what: format!(
-                "{} (state {}, last_fault {})",
-                s.message,
-                value("state").unwrap_or("?"),
-                value("last_fault").unwrap_or("?")
-            ),
+    d.status
+        .iter()
+        .filter(|s| s.name == status_name)
+        .find_map(|s| {
+            let value = |k: &str| {
+                s.values
+                    .iter()
+                    .find(|kv| kv.key == k)
+                    .map(|kv| kv.value.as_str())
+            };
+            let latched = value("fault_latched") == Some("true");
+            (s.level == DiagnosticStatus::ERROR || latched).then(|| Fault {
+                t_ns: d.header.stamp.as_nanos(),
+                what: format!(
+                    "{} (state {}, last_fault {})",
+                    s.message,
+                    value("state").unwrap_or("?"),
+                    value("last_fault").unwrap_or("?")
+                ),
+            })
         })
-    })
 }
 
 struct Channel<M: RosMessage> {
@@ -171,7 +179,11 @@ pub fn run(args: &RecordArgs) -> anyhow::Result<()> {
         n += actuators.drain(&mut bag, |m| m.header.stamp.as_nanos(), |_| {})?;
         n += tf_static.drain(
             &mut bag,
-            |m| m.transforms.first().map_or(0, |t| t.header.stamp.as_nanos()),
+            |m| {
+                m.transforms
+                    .first()
+                    .map_or(0, |t| t.header.stamp.as_nanos())
+            },
             |_| {},
         )?;
         n += diagnostics.drain(
@@ -189,11 +201,7 @@ pub fn run(args: &RecordArgs) -> anyhow::Result<()> {
         if n == 0 {
             // Nothing arrived: wait for the next batch (the most frequent reliable topic).
             if let Some(m) = batches.sub.recv_timeout(Duration::from_millis(2))? {
-                bag.write(
-                    &batches.topic,
-                    m.header.stamp.as_nanos().max(0) as u64,
-                    &m,
-                )?;
+                bag.write(&batches.topic, m.header.stamp.as_nanos().max(0) as u64, &m)?;
             }
         }
     }
@@ -256,12 +264,21 @@ mod tests {
 
     #[test]
     fn errors_and_latched_faults_are_faults_of_this_rig_only() {
-        assert_eq!(fault_in(&diag(DiagnosticStatus::OK, "false"), "robofly/rig"), None);
-        assert_eq!(fault_in(&diag(DiagnosticStatus::WARN, "false"), "robofly/rig"), None);
+        assert_eq!(
+            fault_in(&diag(DiagnosticStatus::OK, "false"), "robofly/rig"),
+            None
+        );
+        assert_eq!(
+            fault_in(&diag(DiagnosticStatus::WARN, "false"), "robofly/rig"),
+            None
+        );
         let f = fault_in(&diag(DiagnosticStatus::ERROR, "false"), "robofly/rig").unwrap();
         assert_eq!(f.t_ns, 1_500_000_000);
         assert!(f.what.contains("emergency stop"), "{}", f.what);
         assert!(fault_in(&diag(DiagnosticStatus::WARN, "true"), "robofly/rig").is_some());
-        assert_eq!(fault_in(&diag(DiagnosticStatus::ERROR, "true"), "rig2/rig"), None);
+        assert_eq!(
+            fault_in(&diag(DiagnosticStatus::ERROR, "true"), "rig2/rig"),
+            None
+        );
     }
 }

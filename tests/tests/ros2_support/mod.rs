@@ -15,8 +15,8 @@ pub fn repo_root() -> PathBuf {
 }
 
 /// A Python interpreter that imports `modules`: `$ROBOFLY_PYTHON`, else the venv made by
-/// `scripts/setup-test-deps`. `None` only when skipping is explicitly allowed; otherwise a
-/// missing dependency fails the test.
+/// `scripts/setup-test-deps`. `None` only when skipping is explicitly allowed (and `CI` is
+/// not set); otherwise a missing dependency fails the test.
 pub fn python(modules: &[&str]) -> Option<PathBuf> {
     let candidates: Vec<PathBuf> = std::env::var_os("ROBOFLY_PYTHON")
         .map(PathBuf::from)
@@ -35,7 +35,10 @@ pub fn python(modules: &[&str]) -> Option<PathBuf> {
             return Some(py.clone());
         }
     }
-    if std::env::var(ALLOW_SKIP).as_deref() == Ok("1") {
+    // In CI the venv is always installed (scripts/test runs scripts/setup-test-deps): a
+    // missing one is a broken CI setup, never a skip.
+    let ci = std::env::var_os("CI").is_some_and(|v| !v.is_empty() && v != "false");
+    if !ci && std::env::var(ALLOW_SKIP).as_deref() == Ok("1") {
         eprintln!("SKIPPED: Python modules {modules:?} not found ({ALLOW_SKIP}=1)");
         return None;
     }

@@ -1,0 +1,422 @@
+//! The rig as a citizen of a ROS 2 graph, driven from other processes and another DDS:
+//!
+//! * `scripts/with-rig` (the CI recipe for downstream nodes) starts `robofly rig` and
+//!   `robofly record` in a private network namespace, runs a downstream command, and exits
+//!   with the command's status, 3 when the rig reported a fault, 0 otherwise.
+//! * An Eclipse Cyclone DDS node (PyPI `cyclonedds`) against the `robofly rig` process: it
+//!   joins after the rig started and still receives `/tf_static` (TransientLocal), whose values
+//!   are the rig TOML's geometry; its setpoints move the joints to the commanded pose; it calls
+//!   the Trigger services tare, park and emergency_stop; the e-stop makes with-rig fail.
+//! * A lock-step rig and `robofly sweep --external-rig --ros-args -p use_sim_time:=true`:
+//!   success; a use_sim_time Cyclone node sees `/clock` advance monotonically, each value the
+//!   stamp of a rig sample.
+//!
+//! Each test runs in a private network namespace with only `lo`; with-rig makes another one
+//! inside it. `robofly` there is this test binary re-executed in a role (a small wrapper script
+//! on PATH), so no separately built binary is needed.
+
+mod ros2_support;
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use clap::Parser as _;
+
+const ROLE: &str = "ROBOFLY_WITH_RIG_ROLE";
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// Runs `robofly ARGS…` in this process, as `main` would, and exits with its code.
+fn run_role(args: &str) -> ! {
+    let args = args.strip_suffix('\t').unwrap_or(args);
+    let argv = std::iter::once("robofly").chain(args.split('\t'));
+    let cli = robofly::cli::Cli::parse_from(argv);
+    let code = match robofly::commands::run(cli.command) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            e.downcast_ref::<robofly::commands::sweep::SweepFailure>()
+                .map_or(1, |f| i32::from(f.exit_code()))
+        }
+    };
+    std::process::exit(code);
+}
+
+/// A directory with a `robofly` program that is this test binary in the role `test`.
+fn robofly_on_path(dir: &Path, test: &str) -> PathBuf {
+    use std::os::unix::fs::PermissionsExt as _;
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let exe = std::env::current_exe().unwrap();
+    let script = format!(
+        "#!/bin/sh\nexec env {ROLE}=\"$(printf '%s\\t' \"$@\")\" {:?} --exact {test} --nocapture \
+         --test-threads=1\n",
+        exe.display().to_string()
+    );
+    let p = bin.join("robofly");
+    std::fs::write(&p, script).unwrap();
+    std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).unwrap();
+    bin
+}
+
+/// `scripts/with-rig OPTS -- CMD…` with `robofly` being this binary.
+fn with_rig(tmp: &Path, test: &str, opts: &[&str], cmd: &[&str]) -> Output {
+    let bin = robofly_on_path(tmp, test);
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    Command::new(repo().join("scripts/with-rig"))
+        .args(opts)
+        .arg("--")
+        .args(cmd)
+        .current_dir(tmp)
+        .env("PATH", path)
+        .env("ROBOFLY", bin.join("robofly"))
+        .env_remove(robofly::netns::MARKER)
+        .output()
+        .expect("run scripts/with-rig")
+}
+
+fn in_role_or_isolated(test: &str, body: impl FnOnce()) {
+    if let Ok(args) = std::env::var(ROLE) {
+        run_role(&args);
+    }
+    robofly::netns::isolated_test(test, body);
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "status {}\n--- stdout\n{}\n--- stderr\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn json(p: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())))
+        .unwrap()
+}
+
+fn topic_counts(bag: &Path) -> std::collections::BTreeMap<String, u64> {
+    let r = robofly::record::BagReader::open(bag).expect("bag");
+    let mut counts = std::collections::BTreeMap::new();
+    for m in r.messages() {
+        *counts
+            .entry(m.expect("message").channel.topic.clone())
+            .or_default() += 1;
+    }
+    counts
+}
+
+/// Hamilton product of quaternions `[x, y, z, w]`.
+fn qmul(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
+    let [ax, ay, az, aw] = a;
+    let [bx, by, bz, bw] = b;
+    [
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+        aw * bw - ax * bx - ay * by - az * bz,
+    ]
+}
+
+fn axis_q(axis: usize, angle: f64) -> [f64; 4] {
+    let mut q = [0.0, 0.0, 0.0, (angle / 2.0).cos()];
+    q[axis] = (angle / 2.0).sin();
+    q
+}
+
+#[test]
+fn a_cyclone_node_drives_the_rig_process_and_an_estop_fails_the_run() {
+    const TEST: &str = "a_cyclone_node_drives_the_rig_process_and_an_estop_fails_the_run";
+    in_role_or_isolated(TEST, || {
+        let Some(py) = ros2_support::python(&["cyclonedds"]) else {
+            return;
+        };
+        let tmp = tempfile::tempdir().unwrap();
+        // The default rig with a tilted stroke plane and a sensor off every axis.
+        let rig = std::fs::read_to_string(repo().join("config/rig/robofly.toml")).unwrap();
+        let geometry = [
+            (
+                "stroke_plane_angle_deg = 0.0",
+                "stroke_plane_angle_deg = -20.0",
+            ),
+            (
+                "sensor_position_m = [0.0, 0.0, -0.35]",
+                "sensor_position_m = [0.01, -0.02, -0.35]",
+            ),
+            (
+                "sensor_orientation_deg = [0.0, 0.0, 30.0]",
+                "sensor_orientation_deg = [10.0, -5.0, 30.0]",
+            ),
+        ];
+        let mut custom = rig.clone();
+        for (from, to) in geometry {
+            assert!(custom.contains(from), "{from}");
+            custom = custom.replace(from, to);
+        }
+        let rig_file = tmp.path().join("rig.toml");
+        std::fs::write(&rig_file, custom).unwrap();
+        let drive = tmp.path().join("drive.json");
+        let o = with_rig(
+            tmp.path(),
+            TEST,
+            &["--config", rig_file.to_str().unwrap(), "--bag", "bag"],
+            &[
+                py.to_str().unwrap(),
+                ros2_support::script("cyclone_interop.py").to_str().unwrap(),
+                "drive",
+                "--out",
+                drive.to_str().unwrap(),
+            ],
+        );
+        let log = text(&o);
+        // The downstream node succeeded, but it e-stopped the rig: a fault, status 3.
+        assert_eq!(o.status.code(), Some(3), "{log}");
+        assert!(
+            log.contains("reported a fault") && log.contains("emergency stop"),
+            "{log}"
+        );
+        let d = json(&drive);
+
+        // /tf_static reached a late joiner, with the TOML's numbers.
+        let tf: Vec<(String, String, Vec<f64>, Vec<f64>)> =
+            serde_json::from_value(d["tf_static"].clone()).unwrap();
+        let find = |child: &str| {
+            tf.iter()
+                .find(|t| t.1 == child)
+                .unwrap_or_else(|| panic!("no transform to {child}: {tf:?}"))
+        };
+        let close = |got: &[f64], want: [f64; 4], what: &str| {
+            for (g, w) in got.iter().zip(want) {
+                assert!((g - w).abs() <= 1e-15, "{what}: {got:?} != {want:?}");
+            }
+        };
+        assert_eq!(tf.len(), 5, "{tf:?}");
+        let t = find("robofly/rig");
+        assert_eq!(
+            (t.0.as_str(), &t.2[..]),
+            ("robofly/base_link", &[0.0, 0.0, 0.0][..])
+        );
+        assert_eq!(
+            t.3,
+            [1.0, 0.0, 0.0, 0.0],
+            "FLU → FRD is a half turn about x"
+        );
+        let beta = (-20.0f64).to_radians();
+        let t = find("robofly/stroke_plane");
+        assert_eq!(
+            (t.0.as_str(), &t.2[..]),
+            ("robofly/rig", &[0.0, 0.0, 0.0][..])
+        );
+        close(&t.3, axis_q(1, beta), "stroke plane: R_strkᵀ = R_y(β)");
+        let t = find("robofly/ft_sensor");
+        assert_eq!(
+            (t.0.as_str(), &t.2[..]),
+            ("robofly/rig", &[0.01, -0.02, -0.35][..])
+        );
+        let [roll, pitch, yaw] = [10.0f64, -5.0, 30.0].map(f64::to_radians);
+        let q = qmul(qmul(axis_q(2, yaw), axis_q(1, pitch)), axis_q(0, roll));
+        close(&t.3, q, "sensor: R_z(yaw) R_y(pitch) R_x(roll)");
+        for (child, y) in [
+            ("robofly/left_wing_joint", -0.055),
+            ("robofly/right_wing_joint", 0.055),
+        ] {
+            let t = find(child);
+            assert_eq!(
+                (t.0.as_str(), &t.2[..]),
+                ("robofly/stroke_plane", &[0.0, y, 0.0][..])
+            );
+            assert_eq!(t.3, [0.0, 0.0, 0.0, 1.0]);
+        }
+        // The wrench is in the sensor frame of that tree.
+        assert_eq!(d["frame_ids"], serde_json::json!(["robofly/ft_sensor"]));
+
+        // The Cyclone setpoints moved the joints to the commanded pose: over the last 0.5 s
+        // of the hold every joint is within its actuator's resolution — one microstep of the
+        // 6400-step stroke stepper, the 2 µs deadband of the 0.09 °/µs servos.
+        let target: Vec<f64> = serde_json::from_value(d["target"].clone()).unwrap();
+        let hold = d["hold"].as_array().unwrap();
+        assert_eq!(
+            hold.len(),
+            500,
+            "every joint state of the last 0.5 s of the hold"
+        );
+        let tol = [
+            std::f64::consts::TAU / 6400.0,
+            (2.0 * 0.09f64).to_radians(),
+            (2.0 * 0.09f64).to_radians(),
+        ];
+        for row in hold {
+            let pos: Vec<f64> = serde_json::from_value(row[1].clone()).unwrap();
+            for j in 0..6 {
+                assert!(
+                    (pos[j] - target[j]).abs() <= tol[j % 3],
+                    "joint {j} at {}: {} vs {} (tolerance {})",
+                    row[0],
+                    pos[j],
+                    target[j],
+                    tol[j % 3]
+                );
+            }
+        }
+
+        // The Trigger services answered the Cyclone client.
+        let s = &d["services"];
+        assert_eq!(s["tare"]["success"], true, "{s}");
+        assert_eq!(s["tare"]["message"], "F/T sensor tared at the current load");
+        assert_eq!(s["park"]["success"], true, "{s}");
+        assert_eq!(s["park"]["message"], "parking in 1.000 s");
+        assert_eq!(s["emergency_stop"]["success"], true, "{s}");
+        let e = &d["diagnostics_after_estop"];
+        assert_eq!(e["level"], 2, "{e}");
+        assert_eq!(e["last_fault"], "emergency stop", "{e}");
+        // The tare is in force and was taken at the held pose.
+        let tare: Vec<f64> = e["tare_pose_rad"]
+            .as_str()
+            .unwrap()
+            .split(',')
+            .map(|v| v.parse().unwrap())
+            .collect();
+        for j in 0..6 {
+            assert!(
+                (tare[j] - target[j]).abs() <= tol[j % 3],
+                "tare pose {tare:?}"
+            );
+        }
+
+        // The recording (started after the rig, too) has the frames and the data.
+        let counts = topic_counts(&tmp.path().join("bag"));
+        assert_eq!(counts.get("/tf_static"), Some(&1), "{counts:?}");
+        assert!(counts["/robofly/joint_states"] >= 2500, "{counts:?}");
+        assert!(counts["/robofly/joint_setpoints"] >= 126, "{counts:?}");
+        assert!(counts["/diagnostics"] >= 2, "{counts:?}");
+    });
+}
+
+#[test]
+fn a_lock_step_rig_with_an_external_sweep_and_a_sim_time_node() {
+    const TEST: &str = "a_lock_step_rig_with_an_external_sweep_and_a_sim_time_node";
+    in_role_or_isolated(TEST, || {
+        let Some(py) = ros2_support::python(&["cyclonedds"]) else {
+            return;
+        };
+        let tmp = tempfile::tempdir().unwrap();
+        let rig = repo().join("config/rig/robofly.toml");
+        let sweep = tmp.path().join("s.toml");
+        std::fs::write(
+            &sweep,
+            format!(
+                "name = \"s\"\nmaneuvers = [\"fz_up\"]\nfractions = [1.0]\nwingbeats = 3\n\
+                 discard = 1\nblend_s = 1.0\nblend_out_s = 1.0\nrig = {:?}\n",
+                rig.display().to_string()
+            ),
+        )
+        .unwrap();
+        let clock = tmp.path().join("clock.json");
+        // The downstream job: a use_sim_time node listening while the sweep runs.
+        let job = format!(
+            "{py:?} {script:?} clock --out {clock:?} & l=$!; \
+             robofly sweep {sweep:?} --external-rig -q --out {out:?} \
+             --ros-args -p use_sim_time:=true; s=$?; kill -TERM $l; wait $l || s=9; exit $s",
+            py = py.display().to_string(),
+            script = ros2_support::script("cyclone_interop.py")
+                .display()
+                .to_string(),
+            clock = clock.display().to_string(),
+            sweep = sweep.display().to_string(),
+            out = tmp.path().join("run").display().to_string(),
+        );
+        let o = with_rig(
+            tmp.path(),
+            TEST,
+            &[
+                "--lock-step",
+                "--config",
+                rig.to_str().unwrap(),
+                "--bag",
+                "bag",
+            ],
+            &["sh", "-c", &job],
+        );
+        let log = text(&o);
+        assert_eq!(o.status.code(), Some(0), "{log}");
+        assert!(
+            log.contains("with-rig: ok") && log.contains("rig status OK"),
+            "{log}"
+        );
+        let results = std::fs::read_to_string(tmp.path().join("run/results.csv")).unwrap();
+        assert_eq!(results.lines().count(), 4, "{results}");
+
+        // /clock: monotonic, each value (after the first, rig time 0 at start) the stamp of a
+        // sample the rig published, and it follows the samples to within its period (10 ms).
+        let c = json(&clock);
+        let clocks: Vec<i64> = serde_json::from_value(c["clock"].clone()).unwrap();
+        let stamps: BTreeSet<i64> =
+            serde_json::from_value(c["joint_state_stamps"].clone()).unwrap();
+        assert!(
+            clocks.len() > 100 && stamps.len() > 1000,
+            "{} {}",
+            clocks.len(),
+            stamps.len()
+        );
+        for w in clocks.windows(2) {
+            assert!(w[0] <= w[1], "/clock went back from {} to {}", w[0], w[1]);
+        }
+        // From the first joint state this node received on (its joint-state reader may match
+        // the rig a few samples after its clock reader did).
+        let first = *stamps.first().unwrap();
+        let missing: Vec<&i64> = clocks
+            .iter()
+            .filter(|t| **t >= first && !stamps.contains(t))
+            .collect();
+        assert!(
+            missing.is_empty(),
+            "/clock values that are no sample stamps: {missing:?}"
+        );
+        let last = *stamps.last().unwrap();
+        assert!(
+            last - clocks.last().unwrap() < 10_000_000,
+            "{last} {:?}",
+            clocks.last()
+        );
+        // Once per 10 ms of rig time, not once per 1 ms step.
+        let span = (clocks.last().unwrap() - clocks[0]) as f64;
+        assert!(
+            (clocks.len() as f64) < span / 10e6 + 10.0,
+            "{} clocks in {span} ns",
+            clocks.len()
+        );
+
+        let counts = topic_counts(&tmp.path().join("bag"));
+        assert_eq!(counts.get("/tf_static"), Some(&1), "{counts:?}");
+        assert!(counts["/robofly/wrench_batch"] > 100, "{counts:?}");
+    });
+}
+
+#[test]
+fn with_rig_returns_the_status_of_a_failed_command() {
+    const TEST: &str = "with_rig_returns_the_status_of_a_failed_command";
+    in_role_or_isolated(TEST, || {
+        let tmp = tempfile::tempdir().unwrap();
+        let rig = repo().join("config/rig/robofly.toml");
+        let o = with_rig(
+            tmp.path(),
+            TEST,
+            &["--lock-step", "--config", rig.to_str().unwrap()],
+            &["sh", "-c", "exit 7"],
+        );
+        assert_eq!(o.status.code(), Some(7), "{}", text(&o));
+        assert!(
+            text(&o).contains("the command failed with status 7"),
+            "{}",
+            text(&o)
+        );
+    });
+}
