@@ -239,7 +239,8 @@ mod tests {
 
     fn write_bag(dir: &Path, batches: &[(i64, usize)], joints: bool) {
         let mut w = BagWriter::create(dir).expect("bag");
-        w.add_topic::<WrenchBatch>(topics::WRENCH_BATCH, "").unwrap();
+        w.add_topic::<WrenchBatch>(topics::WRENCH_BATCH, "")
+            .unwrap();
         w.add_topic::<JointStateBatch>(topics::JOINT_STATE_BATCH, "")
             .unwrap();
         for &(first, n) in batches {
@@ -275,7 +276,9 @@ mod tests {
                         sample_period_ns: DT as u32,
                         first_index: first as u64,
                         name: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
-                        position: (0..n * 6).map(|i| (first as usize * 6 + i) as f64).collect(),
+                        position: (0..n * 6)
+                            .map(|i| (first as usize * 6 + i) as f64)
+                            .collect(),
                         velocity: vec![0.0; n * 6],
                     },
                 )
