@@ -111,6 +111,8 @@ fn plan(src: &dyn JointTrajectorySource, duration_s: f64) -> Vec<PlannedPoint> {
 /// What one lock-step run of the three segments recorded.
 struct Run {
     samples: Vec<Sample>,
+    /// The compression of every chunk of the bag.
+    chunk_compression: BTreeSet<String>,
     rig: RigReport,
     segments: Vec<(Segment, SegmentReport)>,
 }
@@ -145,14 +147,38 @@ fn stream_three_segments<T: Transport + 'static>(rig_t: T, ctl_t: T, order: [usi
     drop(ctl);
     Run {
         samples: recorded_samples(&dir),
+        chunk_compression: chunk_compression(&dir),
         rig,
         segments,
     }
 }
 
-/// Every sample from each segment's start to its end is recorded exactly once, nothing
-/// else is, and the recording is the rig's own output.
+/// The compression named by every chunk record of the bag's files.
+fn chunk_compression(dir: &std::path::Path) -> BTreeSet<String> {
+    let mut out = BTreeSet::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let path = e.unwrap().path();
+        if path.extension().is_some_and(|x| x == "mcap") {
+            let bytes = std::fs::read(&path).unwrap();
+            for r in mcap::read::LinearReader::new(&bytes).unwrap() {
+                if let mcap::records::Record::Chunk { header, .. } = r.unwrap() {
+                    out.insert(header.compression);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Every sample from each segment's start to its end is recorded exactly once, in order,
+/// nothing else is, the recording is the rig's own output, and the bag that holds it is
+/// zstd-compressed.
 fn check_complete(name: &str, r: &Run) {
+    assert_eq!(
+        r.chunk_compression,
+        BTreeSet::from(["zstd".to_string()]),
+        "{name}: chunk compression"
+    );
     assert_eq!(r.rig.underruns, 0, "{name}: faults");
     assert_eq!(r.rig.refused_chunks, 0, "{name}");
     assert_eq!(r.rig.foreign_chunks, 0, "{name}");
@@ -177,6 +203,18 @@ fn check_complete(name: &str, r: &Run) {
         let want = ((end - start) / DT_NS + 1) as usize;
         assert_eq!(want, 1001, "{name}: segment {} length", seg.index);
         let got = times.range(start..=end).count();
+        // In the recording's order, the segment's samples come in time order.
+        let order: Vec<i64> = r
+            .samples
+            .iter()
+            .map(|s| s.ns)
+            .filter(|t| (start..=end).contains(t))
+            .collect();
+        assert!(
+            order.windows(2).all(|w| w[0] < w[1]),
+            "{name}: segment {} is not recorded in time order",
+            seg.index
+        );
         assert_eq!(
             got, want,
             "{name}: segment {} has {got} of {want} samples",
