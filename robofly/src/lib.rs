@@ -22,6 +22,7 @@ pub mod controller;
 pub mod interface;
 pub mod netns;
 pub mod record;
+pub mod report;
 pub mod rig;
 pub mod sweep;
 pub mod wingbeat_io;

@@ -1,0 +1,544 @@
+//! `report.html`: one page (section) for the global wingbeat and one per maneuver, with a
+//! navigation bar; inline SVG only. Following a link (`report.html#m-fz_up`) shows that page
+//! alone in browsers with CSS `:has()`; others show every page one below the other.
+//!
+//! The one inline script reports any script error on the page itself (a red box at the top)
+//! and marks the finished page (`data-rendered`, `data-plots` on `<body>`), which the
+//! headless-browser test reads back.
+
+use std::fmt::Write as _;
+
+use plotters::style::RGBColor;
+
+use super::plot::{self, Axes, GREY, Line};
+use super::{ConditionView, Report, ReportError, Trace};
+use crate::analysis::AXES;
+
+/// Wingbeat grid size (px).
+const GRID: (u32, u32) = (1020, 560);
+/// Single chart size (px).
+const CHART: (u32, u32) = (500, 360);
+
+const RED: RGBColor = RGBColor(200, 40, 40);
+const GREEN: RGBColor = RGBColor(30, 140, 60);
+const BLUE: RGBColor = RGBColor(40, 80, 210);
+const MAGENTA: RGBColor = RGBColor(200, 30, 180);
+const BLACK: RGBColor = RGBColor(20, 20, 20);
+const ORANGE: RGBColor = RGBColor(230, 130, 0);
+
+/// Escape text for HTML.
+pub fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// The seed-unit name of component `k`: `F*x` … `M*z`.
+fn star_name(k: usize) -> String {
+    format!("{}*{}", &AXES[k][..1], &AXES[k][1..])
+}
+
+/// The colour of a maneuver on axis `k` (x red, y green, z blue, as the seed's figures).
+fn axis_color(k: usize) -> RGBColor {
+    [RED, GREEN, BLUE][k % 3]
+}
+
+fn mix(a: RGBColor, b: RGBColor, t: f64) -> RGBColor {
+    let t = t.clamp(0.0, 1.0);
+    let m = |x: u8, y: u8| (x as f64 + (y as f64 - x as f64) * t).round() as u8;
+    RGBColor(m(a.0, b.0), m(a.1, b.1), m(a.2, b.2))
+}
+
+/// A number for a table: 4 significant digits, `–` when not finite, no `-0`.
+fn n(v: f64) -> String {
+    if !v.is_finite() {
+        "–".into()
+    } else if v == 0.0 {
+        "0".into()
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+const STYLE: &str = "
+body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;margin:0;color:#222;background:#fafafa}
+header{background:#223;color:#eee;padding:10px 20px}
+header h1{margin:4px 0 6px;font-size:22px}
+header ul{margin:4px 0;padding-left:18px;font-size:12px;color:#ccd}
+nav{position:sticky;top:0;background:#fff;border-bottom:1px solid #ccc;padding:6px 20px;z-index:2}
+nav a{margin-right:14px;text-decoration:none;color:#2450b0;font-weight:600}
+.page{padding:12px 20px 30px;border-bottom:3px solid #ddd;background:#fff}
+body:has(.page:target) .page:not(:target){display:none}
+h2{margin:6px 0}
+figure{margin:10px 0}
+figcaption{font-size:13px;color:#444;max-width:1020px}
+svg{max-width:100%;height:auto}
+.row{display:flex;flex-wrap:wrap;gap:10px}
+.row figure{flex:0 1 500px}
+table{border-collapse:collapse;font-size:12px;margin:8px 0}
+th,td{border:1px solid #ccc;padding:2px 6px;text-align:right}
+th{background:#eef}
+td.l,th.l{text-align:left}
+.legend span{display:inline-block;margin-right:14px;font-size:12px}
+.sw{display:inline-block;width:22px;height:4px;vertical-align:middle;margin-right:4px}
+.note{font-size:12px;color:#555;max-width:1020px}
+#report-errors{background:#fdd;color:#900;border:2px solid #c00;padding:8px;margin:8px 20px}
+";
+
+const SCRIPT: &str = "
+(function(){
+  var errors=[];
+  function show(){
+    var box=document.getElementById('report-errors');
+    if(!box){box=document.createElement('pre');box.id='report-errors';
+      (document.body||document.documentElement).insertBefore(box,(document.body||document.documentElement).firstChild);}
+    box.textContent='Script errors on this page:\\n'+errors.join('\\n');
+  }
+  window.addEventListener('error',function(e){errors.push(String(e.message||e));if(document.body)show();});
+  document.addEventListener('DOMContentLoaded',function(){
+    if(errors.length)show();
+    document.body.setAttribute('data-plots',String(document.querySelectorAll('svg').length));
+    document.body.setAttribute('data-rendered','yes');
+  });
+})();
+";
+
+/// The whole document.
+pub fn render(report: &Report) -> Result<String, ReportError> {
+    let mut s = String::new();
+    let _ = write!(
+        s,
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
+         <meta http-equiv=\"Content-Security-Policy\" content=\"default-src 'none'; style-src 'unsafe-inline'; script-src 'unsafe-inline'; img-src data:\">\n\
+         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
+         <title>RoboFly sweep report — {}</title>\n<script>{SCRIPT}</script>\n<style>{STYLE}</style>\n</head>\n<body>\n",
+        esc(&report.title)
+    );
+    let _ = writeln!(
+        s,
+        "<header><h1>RoboFly maneuver sweep — {}</h1><ul>",
+        esc(&report.title)
+    );
+    for line in &report.header {
+        let _ = writeln!(s, "<li>{}</li>", esc(line));
+    }
+    s.push_str("</ul></header>\n<nav><a href=\"#global\">global wingbeat</a>");
+    for m in &report.maneuvers {
+        let _ = write!(s, "<a href=\"#m-{0}\">{0}</a>", esc(m));
+    }
+    s.push_str("</nav>\n");
+    global_page(&mut s, report)?;
+    for m in &report.maneuvers {
+        maneuver_page(&mut s, report, m)?;
+    }
+    s.push_str("</body>\n</html>\n");
+    Ok(s)
+}
+
+const UNITS_NOTE: &str = "Fly scale, seed units (§9.1): F* = F / (m<sub>fly</sub> f² L<sub>w</sub>[mm]), \
+M* = M[N·mm] / (m<sub>fly</sub> f² L<sub>w</sub>[mm]²), with m<sub>fly</sub> = 1.85·10⁻⁶ kg, L<sub>w</sub> = 3 mm and \
+the fly's wingbeat frequency f; the robot's loads are divided by the quasi-steady force (moment) ratio at the \
+run's robot frequency. Stroke-plane frame, moments about the midpoint of the wing joints.";
+
+fn phase_line(label: &str, color: RGBColor, t: &Trace, v: &[[f64; 6]], k: usize) -> Line {
+    Line::new(
+        label,
+        color,
+        (0..t.bins).map(|b| (t.phase(b), v[b][k])).collect(),
+    )
+}
+
+fn band(t: &Trace, k: usize) -> Vec<(f64, f64, f64)> {
+    (0..t.bins)
+        .map(|b| {
+            let (m, d) = (t.measured_mean[b][k], t.measured_sd[b][k]);
+            (t.phase(b), m - d, m + d)
+        })
+        .collect()
+}
+
+fn phase_axes(k: usize, legend: bool) -> Axes {
+    Axes {
+        title: format!("{} over the wingbeat", star_name(k)),
+        x_label: "phase of the wingbeat (–)".into(),
+        y_label: format!("{} (seed units)", star_name(k)),
+        x_range: Some((0.0, 1.0)),
+        legend,
+    }
+}
+
+fn global_page(s: &mut String, report: &Report) -> Result<(), ReportError> {
+    let base = report.baseline();
+    s.push_str("<section class=\"page\" id=\"global\">\n<h2>Global wingbeat</h2>\n");
+    match &base.trace {
+        Some(t) => {
+            let panels: Vec<(Axes, Vec<Line>)> = (0..6)
+                .map(|k| {
+                    let lines = vec![
+                        phase_line("RoboFly (measured)", GREY, t, &t.measured_mean, k)
+                            .band(band(t, k))
+                            .width(3),
+                        phase_line("QS translational", BLUE, t, &t.qs_translational, k),
+                        phase_line("QS transl. + rotational (η̇)", RED, t, &t.qs_corrected, k),
+                    ];
+                    (phase_axes(k, k == 0), lines)
+                })
+                .collect();
+            let _ = write!(
+                s,
+                "<figure>{}<figcaption>The global (unmodified) wingbeat over one wingbeat, as seed Fig. 10.2: the rig's \
+                 measurement (grey; mean of the {} kept wingbeats, band ± one standard deviation across them), the \
+                 quasi-steady model with translational forces only (blue) and with the corrected rotational force (red, \
+                 wing pitch rate η̇). The measurement holds the wings' inertia and added mass, which the quasi-steady \
+                 model leaves out; they average out over the wingbeat. {UNITS_NOTE}</figcaption></figure>\n",
+                plot::grid(&panels, GRID)?,
+                t.wingbeats
+            );
+        }
+        None => {
+            let _ = writeln!(
+                s,
+                "<p class=\"note\">No wingbeat trace: {}</p>",
+                esc(base.trace_error.as_deref().unwrap_or("not recorded"))
+            );
+        }
+    }
+    let b = &report.baseline;
+    s.push_str(
+        "<table><tr><th class=\"l\">wingbeat mean (seed units)</th>\
+         <th>measured</th><th>QS translational</th><th>QS transl. + rot. (η̇)</th><th>QS transl. + rot. (α̇, erroneous)</th><th>measured / QS (η̇)</th></tr>\n",
+    );
+    for k in 0..6 {
+        let ratio = b.measured[k] / b.qs_corrected[k];
+        let _ = writeln!(
+            s,
+            "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            star_name(k),
+            n(b.measured[k]),
+            n(b.qs_translational[k]),
+            n(b.qs_corrected[k]),
+            n(b.qs_aoa_rate[k]),
+            if b.qs_corrected[k].abs() > 1e-3 * b.qs_corrected.iter().fold(0.0f64, |m, v| m.max(v.abs())) {
+                format!("{ratio:.3}")
+            } else {
+                "–".into()
+            }
+        );
+    }
+    let _ = writeln!(
+        s,
+        "</table>\n<p class=\"note\">Means over the kept wingbeats of condition <code>{}</code> (total loads, \
+         after the static-load and drift corrections of the analysis). A ratio is shown only where the model's mean \
+         is not negligible against the largest component.</p>\n</section>",
+        esc(&base.result.name)
+    );
+    Ok(())
+}
+
+/// The maneuver's axis and quantity name (`F*z`).
+fn axis_of(report: &Report, m: &str) -> Option<usize> {
+    report.of_maneuver(m).find_map(|c| c.result.axis)
+}
+
+fn steps_of<'a>(report: &'a Report, m: &'a str, variant: &'a str) -> Vec<&'a ConditionView> {
+    let mut v: Vec<&ConditionView> = report
+        .of_maneuver(m)
+        .filter(|c| c.result.variant == variant)
+        .collect();
+    v.sort_by(|a, b| a.result.fraction.total_cmp(&b.result.fraction));
+    v
+}
+
+fn measured(c: &ConditionView, k: usize) -> f64 {
+    if c.result.excluded.is_some() {
+        f64::NAN
+    } else {
+        c.result.measured_star[k]
+    }
+}
+
+/// What a table row needs to say besides its numbers: rig-limit scaling, exclusion.
+fn note(r: &crate::analysis::ConditionResult) -> String {
+    let mut v = Vec::new();
+    if r.applied_scale != 1.0 {
+        v.push(format!(
+            "deviation scaled × {:.3} to the rig's limits",
+            r.applied_scale
+        ));
+    }
+    if let Some(e) = &r.excluded {
+        v.push(format!("excluded: {e}"));
+    }
+    v.join("; ")
+}
+
+fn step_axes(title: String, y: String, legend: bool) -> Axes {
+    Axes {
+        title,
+        x_label: "step: strength (fraction of the maneuver's maximum)".into(),
+        y_label: y,
+        x_range: None,
+        legend,
+    }
+}
+
+fn maneuver_page(s: &mut String, report: &Report, m: &str) -> Result<(), ReportError> {
+    let _ = writeln!(
+        s,
+        "<section class=\"page\" id=\"m-{0}\">\n<h2>Maneuver {0}</h2>",
+        esc(m)
+    );
+    let Some(ax) = axis_of(report, m) else {
+        s.push_str("<p class=\"note\">No analysed condition of this maneuver.</p></section>\n");
+        return Ok(());
+    };
+    let q = star_name(ax);
+    let color = axis_color(ax);
+    let full = steps_of(report, m, "full");
+    let top = full
+        .iter()
+        .map(|c| c.result.fraction.abs())
+        .fold(0.0f64, f64::max);
+    // (a) the six components over the wingbeat.
+    let base = report.baseline();
+    if let Some(bt) = &base.trace {
+        let panels: Vec<(Axes, Vec<Line>)> = (0..6)
+            .map(|k| {
+                let mut lines = vec![
+                    phase_line("", GREY, bt, &bt.measured_mean, k)
+                        .band(band(bt, k))
+                        .width(3),
+                ];
+                for c in &full {
+                    if let Some(t) = &c.trace {
+                        let f = if top > 0.0 {
+                            c.result.fraction.abs() / top
+                        } else {
+                            1.0
+                        };
+                        let mut l = phase_line("", mix(GREY, color, f), t, &t.measured_mean, k);
+                        if (f - 1.0).abs() < 1e-12 {
+                            l = l.band(band(t, k));
+                        }
+                        lines.push(l);
+                    }
+                }
+                (phase_axes(k, false), lines)
+            })
+            .collect();
+        let _ = write!(
+            s,
+            "<figure>{}<figcaption><b>(a)</b> The six components over one wingbeat (mean of the kept wingbeats; band: ± one \
+             standard deviation across them, for the global wingbeat and the strongest step). <span class=\"legend\">\
+             <span><i class=\"sw\" style=\"background:rgb({},{},{})\"></i>global wingbeat</span>\
+             <span><i class=\"sw\" style=\"background:linear-gradient(90deg,rgb({},{},{}),rgb({},{},{}))\"></i>steps of the full \
+             maneuver, shading to full colour at {:.2} × max</span></span> {UNITS_NOTE}</figcaption></figure>\n",
+            plot::grid(&panels, GRID)?,
+            GREY.0,
+            GREY.1,
+            GREY.2,
+            GREY.0,
+            GREY.1,
+            GREY.2,
+            color.0,
+            color.1,
+            color.2,
+            top
+        );
+    }
+    s.push_str("<div class=\"row\">\n");
+    // (b) on-axis against the step.
+    let pts = |f: &dyn Fn(&ConditionView) -> f64| -> Vec<(f64, f64)> {
+        full.iter().map(|c| (c.result.fraction, f(c))).collect()
+    };
+    let lines = vec![
+        Line::new("target", BLACK, pts(&|c| c.result.target)).width(1),
+        Line::new("RoboFly (measured)", RED, pts(&|c| measured(c, ax))).markers(),
+        Line::new("QS translational", BLUE, pts(&|c| c.qs.translational[ax])),
+        Line::new(
+            "QS transl. + rot. (η̇)",
+            MAGENTA,
+            pts(&|c| c.qs.corrected[ax]),
+        ),
+        Line::new(
+            "QS transl. + rot. (α̇, erroneous)",
+            BLACK,
+            pts(&|c| c.qs.aoa_rate[ax]),
+        )
+        .dashed(),
+    ];
+    let _ = write!(
+        s,
+        "<figure>{}<figcaption><b>(b)</b> Δ{q} on the maneuver's axis against the step, relative to the global wingbeat: the \
+         maneuver model's target, the rig's measurement scaled to the fly, and the quasi-steady model of the same wingbeat \
+         with translational forces only, with the corrected rotational force (η̇), and with the seed's erroneous one (α̇, \
+         dashed, for reference).</figcaption></figure>\n",
+        plot::chart(
+            &step_axes(
+                format!("{m}: Δ{q} against the step"),
+                format!("Δ{q} (seed units)"),
+                true
+            ),
+            &lines,
+            CHART
+        )?
+    );
+    // (c) variants.
+    let variants = [
+        ("full", "full (θ, η, φ)", BLACK),
+        ("deviation_only", "θ only", RED),
+        ("rotation_only", "η only", GREEN),
+        ("stroke_only", "φ only", BLUE),
+    ];
+    let mut vlines = Vec::new();
+    let mut missing = Vec::new();
+    for (v, label, c) in variants {
+        let steps = steps_of(report, m, v);
+        if steps.is_empty() {
+            missing.push(label);
+            continue;
+        }
+        vlines.push(
+            Line::new(
+                label,
+                c,
+                steps
+                    .iter()
+                    .map(|c| (c.result.fraction, measured(c, ax)))
+                    .collect(),
+            )
+            .markers(),
+        );
+    }
+    let _ = write!(
+        s,
+        "<figure>{}<figcaption><b>(c)</b> The contributions of the three wing angles: Δ{q} measured for the full maneuvering \
+         wingbeat and for wingbeats where only θ, only η or only φ follows the maneuver (the others the global \
+         wingbeat).{}</figcaption></figure>\n",
+        plot::chart(
+            &step_axes(
+                format!("{m}: variants"),
+                format!("Δ{q} measured (seed units)"),
+                true
+            ),
+            &vlines,
+            CHART
+        )?,
+        if missing.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " Not in this sweep: {} (add them to the sweep's <code>variants</code>).",
+                missing.join(", ")
+            )
+        }
+    );
+    // Off-axis increments.
+    let palette = [RED, GREEN, BLUE, ORANGE, MAGENTA, BLACK];
+    let off: Vec<Line> = (0..6)
+        .filter(|k| *k != ax)
+        .map(|k| {
+            Line::new(
+                format!("Δ{}", star_name(k)),
+                palette[k],
+                pts(&|c| measured(c, k)),
+            )
+            .markers()
+        })
+        .collect();
+    let _ = write!(
+        s,
+        "<figure>{}<figcaption>Off-axis increments (measured, full maneuver): what the maneuver changes on the five other \
+         components.</figcaption></figure>\n",
+        plot::chart(
+            &step_axes(
+                format!("{m}: off-axis increments"),
+                "ΔF*, ΔM* (seed units)".into(),
+                true
+            ),
+            &off,
+            CHART
+        )?
+    );
+    // Tracking error.
+    let track = |a: usize| -> Vec<(f64, f64)> {
+        full.iter()
+            .map(|c| {
+                (
+                    c.result.fraction,
+                    c.result
+                        .tracking
+                        .as_ref()
+                        .map_or(f64::NAN, |t| t.rms_per_angle_deg()[a]),
+                )
+            })
+            .collect()
+    };
+    let tl = vec![
+        Line::new("stroke φ", RED, track(0)).markers(),
+        Line::new("deviation θ", GREEN, track(1)).markers(),
+        Line::new("rotation η", BLUE, track(2)).markers(),
+    ];
+    let _ = write!(
+        s,
+        "<figure>{}<figcaption>Joint tracking error per step: RMS of executed − commanded angle over the averaging window, \
+         the larger of the two wings (full maneuver).</figcaption></figure>\n",
+        plot::chart(
+            &step_axes(
+                format!("{m}: joint tracking error"),
+                "RMS tracking error (°)".into(),
+                true
+            ),
+            &tl,
+            CHART
+        )?
+    );
+    s.push_str("</div>\n");
+    // The numbers.
+    let _ = writeln!(
+        s,
+        "<table><tr><th>step (× max)</th><th class=\"l\">variant</th><th>target Δ{q}</th><th>measured</th>\
+         <th>QS transl.</th><th>QS + rot. (η̇)</th><th>QS + rot. (α̇)</th><th>measured − target</th>\
+         <th>measured / target</th><th>RMS φ θ η (°)</th><th class=\"l\">note</th></tr>"
+    );
+    let mut rows: Vec<&ConditionView> = report.of_maneuver(m).collect();
+    rows.sort_by(|a, b| {
+        (a.result.variant.as_str(), a.result.fraction)
+            .partial_cmp(&(b.result.variant.as_str(), b.result.fraction))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    for c in rows {
+        let r = &c.result;
+        let meas = measured(c, ax);
+        let ratio = if r.target == 0.0 || !meas.is_finite() {
+            "–".to_string()
+        } else {
+            format!("{:.3}", meas / r.target)
+        };
+        let rms = r.tracking.as_ref().map_or("–".into(), |t| {
+            let v = t.rms_per_angle_deg();
+            format!("{:.2} {:.2} {:.2}", v[0], v[1], v[2])
+        });
+        let _ = writeln!(
+            s,
+            "<tr><td>{:.2}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
+             <td>{ratio}</td><td>{rms}</td><td class=\"l\">{}</td></tr>",
+            r.fraction,
+            esc(&r.variant),
+            n(r.target),
+            n(meas),
+            n(c.qs.translational[ax]),
+            n(c.qs.corrected[ax]),
+            n(c.qs.aoa_rate[ax]),
+            n(meas - r.target),
+            esc(&note(r)),
+        );
+    }
+    let _ = writeln!(
+        s,
+        "</table>\n<p class=\"note\">measured / target is shown where the target is not 0 (at the 0 × max step the \
+         difference is the defined measure). {UNITS_NOTE}</p>\n</section>"
+    );
+    Ok(())
+}
