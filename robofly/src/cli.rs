@@ -173,6 +173,27 @@ pub enum Command {
     /// Combine the run folders of a sharded sweep (`sweep --shard I/N`) into one and report it
     /// as the unsharded sweep.
     Merge(MergeArgs),
+    /// Analyse a recorded run again, from the recording alone, and write its reports
+    /// (`report.html`, `results.csv`, …): a sweep's run folder, or any bag folder with the
+    /// topics of docs/ros2-interface.md.
+    Report(ReportArgs),
+}
+
+/// `robofly report`.
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// A sweep's run folder (`sweep.toml`, `rig.toml`, `bag/`), or a rosbag2 folder: one
+    /// recorded by a sweep carries its definition as attachments; for one recorded otherwise
+    /// (`ros2 bag record`) give `--sweep`.
+    pub dir: PathBuf,
+    /// Where to write the reports. Default: the run folder itself; for a bag folder,
+    /// `<bag folder>-report`.
+    #[arg(long, short)]
+    pub out: Option<PathBuf>,
+    /// The sweep definition the recording ran (its `rig` relative to it), for a bag without
+    /// the sweep's attachments; it replaces the recorded one.
+    #[arg(long, value_name = "SWEEP.toml")]
+    pub sweep: Option<PathBuf>,
 }
 
 /// `robofly bag`.

@@ -8,6 +8,7 @@ pub use common::describe as describe_maneuver;
 pub mod fit;
 pub mod maneuver;
 pub mod predict;
+pub mod report;
 pub mod rig;
 pub mod scale;
 pub mod sweep;
@@ -25,5 +26,6 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Bag(a) => bag::run(&a),
         Command::Rig(a) => rig::run(&a),
         Command::Merge(a) => sweep::merge(&a),
+        Command::Report(a) => report::run(&a),
     }
 }

@@ -219,7 +219,9 @@ fn global_page(s: &mut String, report: &Report) -> Result<(), ReportError> {
             n(b.qs_translational[k]),
             n(b.qs_corrected[k]),
             n(b.qs_aoa_rate[k]),
-            if b.qs_corrected[k].abs() > 1e-3 * b.qs_corrected.iter().fold(0.0f64, |m, v| m.max(v.abs())) {
+            if b.qs_corrected[k].abs()
+                > 1e-3 * b.qs_corrected.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+            {
                 format!("{ratio:.3}")
             } else {
                 "–".into()

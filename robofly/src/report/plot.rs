@@ -192,9 +192,9 @@ fn draw<DB: DrawingBackend>(
     lines: &[Line],
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     area.fill(&WHITE)?;
-    let (x0, x1) = axes.x_range.unwrap_or_else(|| {
-        range(lines.iter().flat_map(|l| l.points.iter().map(|p| p.0)))
-    });
+    let (x0, x1) = axes
+        .x_range
+        .unwrap_or_else(|| range(lines.iter().flat_map(|l| l.points.iter().map(|p| p.0))));
     let (y0, y1) = range(lines.iter().flat_map(|l| {
         l.points
             .iter()

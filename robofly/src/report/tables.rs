@@ -70,7 +70,10 @@ fn rows(report: &Report) -> Vec<Map<String, Value>> {
             };
             let mut m = Map::new();
             m.insert("condition".into(), json!(r.name));
-            m.insert("maneuver".into(), json!(r.maneuver.as_deref().unwrap_or("")));
+            m.insert(
+                "maneuver".into(),
+                json!(r.maneuver.as_deref().unwrap_or("")),
+            );
             m.insert("variant".into(), json!(r.variant));
             m.insert("fraction".into(), json!(num(r.fraction)));
             m.insert("component".into(), json!(comp));
@@ -86,17 +89,10 @@ fn rows(report: &Report) -> Vec<Map<String, Value>> {
             );
             m.insert(
                 "measured_over_target".into(),
-                json!(meas.and_then(|v| if target == 0.0 {
-                    None
-                } else {
-                    num(v / target)
-                })),
+                json!(meas.and_then(|v| if target == 0.0 { None } else { num(v / target) })),
             );
             m.insert("robot_mean".into(), json!(num(r.robot_mean[k])));
-            m.insert(
-                "robot_unit".into(),
-                json!(if k < 3 { "N" } else { "N·m" }),
-            );
+            m.insert("robot_unit".into(), json!(if k < 3 { "N" } else { "N·m" }));
             m.insert(
                 "tracking_rms_max".into(),
                 json!(r.tracking.as_ref().and_then(|t| num(t.rms_max_deg))),

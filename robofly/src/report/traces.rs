@@ -148,8 +148,8 @@ pub fn measured(
         }
         let l = fly.frame.apply(&x).to_array();
         // Exact integer phase: bin `k` of the window's `wingbeats × bins` equal slices.
-        let k = ((i128::from(s.t_ns - from) * (w.wingbeats * bins) as i128)
-            / i128::from(to - from)) as usize;
+        let k = ((i128::from(s.t_ns - from) * (w.wingbeats * bins) as i128) / i128::from(to - from))
+            as usize;
         let k = k.min(w.wingbeats * bins - 1);
         for a in 0..6 {
             sum[k][a] += l[a];

@@ -779,159 +779,325 @@ impl SweepRun {
     pub fn finish(mut self, ex: Execution) -> anyhow::Result<SweepOutcome> {
         let bag = self.bag.take().expect("the bag is open until finish");
         let summary = bag.finish()?;
-        let plan = &self.plan;
         let mut complete: Vec<usize> = self.done_before.clone();
         complete.extend(&ex.completed);
         complete.sort_unstable();
         complete.dedup();
-        let bag_dir = summary.dir.clone();
-        let (files, by_file) = wrench_samples(&bag_dir, &self.topics.wrench_batch)?;
-        let complete: Vec<usize> = complete
-            .into_iter()
-            .filter(|i| files.contains_key(i))
-            .collect();
-        let n_samples: usize = by_file.iter().map(Vec::len).sum();
-        let recorded: Vec<(usize, Recorded)> = complete.iter().map(|i| (*i, files[i])).collect();
-        let windows: Vec<analysis::tracking::WindowSpec> = recorded
-            .iter()
-            .map(|(i, rec)| analysis::tracking::WindowSpec {
-                condition: plan.conditions[*i].name.clone(),
-                file_index: rec.file_index,
-                from_ns: rec.window_ns.0,
-                to_ns: rec.window_ns.1,
-            })
-            .collect();
-        let tracking = analysis::tracking::track_windows(
-            &bag_dir,
-            &self.topics.joint_setpoints,
-            &self.topics.joint_states,
-            &windows,
-            (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64,
-            &rig_model::WingMomentum::new(&plan.rig)?,
-        )?;
-        let static_mode =
-            StaticLoadMode::from_key(&plan.cfg.static_load).map_err(anyhow::Error::msg)?;
-        let poses = match static_mode {
-            StaticLoadMode::Model => PoseRecord::read(
-                &bag_dir,
-                &self.topics.joint_states,
-                &self.topics.diagnostics,
-                &self.topics.status_name,
-                &recorded
-                    .iter()
-                    .map(|(_, r)| r.window_ns)
-                    .collect::<Vec<_>>(),
-            )?,
-            StaticLoadMode::None => PoseRecord::default(),
+        let notes = RunNotes {
+            built_in_rig: !self.external_rig,
+            reanalysis: false,
+            shard: self.shard,
         };
-        let results = analyse(plan, &recorded, &by_file, &tracking, &poses)?;
-        let partial = complete.len() < plan.conditions.len();
-        let mut header = vec![
-            format!("sweep `{}` from {}", plan.cfg.name, plan.source),
+        report_recorded(
+            &self.plan,
+            &self.out_dir,
+            &summary.dir,
+            &self.topics,
+            Recording::Complete(complete),
+            &notes,
+            ex,
+        )
+    }
+}
+
+/// What the recording alone does not tell the report about how it came about.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RunNotes {
+    /// The conditions ran on the built-in simulated rig (its truth-term decomposition is
+    /// added by replay).
+    pub built_in_rig: bool,
+    /// A re-analysis of a finished recording (`robofly report`), not the end of a run: the
+    /// run's rig faults and disturbances are not known here.
+    pub reanalysis: bool,
+    /// The folder is one shard of a sweep.
+    pub shard: Option<Shard>,
+}
+
+/// Which conditions of a recording to analyse, and where their windows come from.
+#[derive(Debug, Clone)]
+pub enum Recording {
+    /// These conditions (indices), each with its `condition/NNN` record in the bag.
+    Complete(Vec<usize>),
+    /// Every condition with a `condition/NNN` record in the bag.
+    Recorded,
+    /// No condition records (a bag recorded by `ros2 bag record`, not by a sweep): each
+    /// condition's window where the plan's timeline puts it in rig time — where a lock-step
+    /// rig runs it — in the first bag file holding every sample of it; a condition whose
+    /// window is not complete in any file is left out.
+    Schedule,
+}
+
+/// Analyse the complete conditions of the recording in `bag_dir` and write the reports
+/// (`report.md`, `report.html`, `results.csv`, `results.json`, `components.csv`,
+/// `components.json`, `traces/`, one SVG per maneuver; `decomposition.csv` on the built-in
+/// rig) into `out_dir`. The end of every sweep, resume and merge, and `robofly report`.
+pub fn report_recorded(
+    plan: &SweepPlan,
+    out_dir: &Path,
+    bag_dir: &Path,
+    topics: &crate::topics::Topics,
+    recording: Recording,
+    notes: &RunNotes,
+    ex: Execution,
+) -> anyhow::Result<SweepOutcome> {
+    let bag_dir = bag_dir.to_path_buf();
+    let (files, by_file, wanted) = match recording {
+        Recording::Schedule => {
+            let by_file = analysis::read_samples_by_file(&bag_dir, &topics.wrench_batch)?;
+            (windows_from_schedule(plan, &by_file), by_file, None)
+        }
+        Recording::Recorded => {
+            let (f, b) = wrench_samples(&bag_dir, &topics.wrench_batch)?;
+            (f, b, None)
+        }
+        Recording::Complete(c) => {
+            let (f, b) = wrench_samples(&bag_dir, &topics.wrench_batch)?;
+            (f, b, Some(c))
+        }
+    };
+    let complete: Vec<usize> = match wanted {
+        Some(c) => c.into_iter().filter(|i| files.contains_key(i)).collect(),
+        None => files
+            .keys()
+            .copied()
+            .filter(|i| *i < plan.conditions.len())
+            .collect(),
+    };
+    let n_samples: usize = by_file.iter().map(Vec::len).sum();
+    let recorded: Vec<(usize, Recorded)> = complete.iter().map(|i| (*i, files[i])).collect();
+    let windows: Vec<analysis::tracking::WindowSpec> = recorded
+        .iter()
+        .map(|(i, rec)| analysis::tracking::WindowSpec {
+            condition: plan.conditions[*i].name.clone(),
+            file_index: rec.file_index,
+            from_ns: rec.window_ns.0,
+            to_ns: rec.window_ns.1,
+        })
+        .collect();
+    let tracking = analysis::tracking::track_windows(
+        &bag_dir,
+        &topics.joint_setpoints,
+        &topics.joint_states,
+        &windows,
+        (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64,
+        &rig_model::WingMomentum::new(&plan.rig)?,
+    )?;
+    let static_mode =
+        StaticLoadMode::from_key(&plan.cfg.static_load).map_err(anyhow::Error::msg)?;
+    let poses = match static_mode {
+        StaticLoadMode::Model => PoseRecord::read(
+            &bag_dir,
+            &topics.joint_states,
+            &topics.diagnostics,
+            &topics.status_name,
+            &recorded
+                .iter()
+                .map(|(_, r)| r.window_ns)
+                .collect::<Vec<_>>(),
+        )?,
+        StaticLoadMode::None => PoseRecord::default(),
+    };
+    let results = analyse(plan, &recorded, &by_file, &tracking, &poses)?;
+    let partial = complete.len() < plan.conditions.len();
+    let mut header = vec![
+        format!("sweep `{}` from {}", plan.cfg.name, plan.source),
+        if notes.reanalysis {
+            format!(
+                "re-analysed from the recording by `robofly report` (definition: seed {}, transport {}); \
+                     the run's rig faults and disturbances are in its /diagnostics",
+                plan.cfg.seed, plan.cfg.transport
+            )
+        } else {
             format!(
                 "rig: built-in simulated rig, seed {}, transport {}, lock-step",
                 plan.cfg.seed, plan.cfg.transport
-            ),
-            format!(
-                "robot frequency {:.4} Hz; force ratio {:.4e}, moment ratio {:.4e} (quasi-steady, at that frequency)",
-                plan.robot_frequency_hz,
-                plan.pair.force_ratio(),
-                plan.pair.moment_ratio()
-            ),
-            format!("time base: {}", plan.time_base.summary()),
-            format!(
-                "{} wingbeats per condition, the first {} discarded; recording: {}",
-                plan.cfg.wingbeats,
-                plan.cfg.discard,
-                bag_dir.display()
-            ),
-            format!(
+            )
+        },
+        format!(
+            "robot frequency {:.4} Hz; force ratio {:.4e}, moment ratio {:.4e} (quasi-steady, at that frequency)",
+            plan.robot_frequency_hz,
+            plan.pair.force_ratio(),
+            plan.pair.moment_ratio()
+        ),
+        format!("time base: {}", plan.time_base.summary()),
+        format!(
+            "{} wingbeats per condition, the first {} discarded; recording: {}",
+            plan.cfg.wingbeats,
+            plan.cfg.discard,
+            bag_dir.display()
+        ),
+    ];
+    if notes.reanalysis {
+        header.push(format!("wrench samples recorded: {n_samples}"));
+    } else {
+        header.push(format!(
                 "rig faults: {}; foreign setpoint chunks refused: {}; foreign messages ignored: {}; wrench samples recorded: {}",
                 ex.rig.underruns,
                 ex.disturbances.rig_foreign_chunks,
                 ex.disturbances.foreign_messages,
                 n_samples
-            ),
-        ];
-        header.extend(corrections_header(plan, &results));
-        if let Some(sh) = self.shard {
-            header.push(format!(
-                "shard {sh} of the sweep (conditions i with i mod {} = {}); `robofly merge --out DIR` \
-                 with the other shards' folders analyses them together",
-                sh.count,
-                sh.index - 1
             ));
-        }
-        if partial {
-            header.push(format!(
-                "PARTIAL: {} of {} conditions complete{}{}",
-                complete.len(),
-                plan.conditions.len(),
-                if ex.interrupted {
-                    "; interrupted by a signal"
-                } else {
-                    ""
-                },
-                ex.error
-                    .as_ref()
-                    .map(|e| format!("; stopped by an error: {e}"))
-                    .unwrap_or_default()
-            ));
-        }
-        if ex.disturbances.any() {
-            header.push(format!(
-                "DISTURBED: foreign writers {} (setpoints) / {} (rig topics)",
-                ex.disturbances.rig_foreign_writers,
-                ex.disturbances
-                    .foreign_writers
-                    .iter()
-                    .map(WriterId::hex)
-                    .collect::<Vec<_>>()
-                    .join(",")
-            ));
-        }
-        let out = &self.out_dir;
-        let mut report = analysis::render_markdown(&results, &header)
-            + &analysis::corrections::render_drift_markdown(&results);
-        if !self.external_rig && !results.is_empty() {
-            // The built-in rig's truth, by replay (see `decompose`).
-            let d = decompose::decompose(plan, &recorded, &by_file, &results)?;
-            report.push('\n');
-            report.push_str(&decompose::render_markdown(&d, &results));
-            write_atomic(
-                &out.join(files::DECOMPOSITION_CSV),
-                decompose::render_csv(&d).as_bytes(),
-            )?;
-        }
-        write_atomic(&out.join("report.md"), report.as_bytes())?;
-        write_atomic(
-            &out.join("results.csv"),
-            analysis::render_csv(&results).as_bytes(),
-        )?;
-        write_atomic(
-            &out.join("results.json"),
-            serde_json::to_string_pretty(&results)?.as_bytes(),
-        )?;
-        for m in plan.cfg.maneuver_list() {
-            write_atomic(
-                &out.join(format!("{}.svg", m.name())),
-                analysis::render_svg(m.name(), &results).as_bytes(),
-            )?;
-        }
-        Ok(SweepOutcome {
-            out_dir: out.clone(),
-            bag_dir,
-            results,
-            total: plan.conditions.len(),
-            robot_frequency_hz: plan.robot_frequency_hz,
-            time_base: plan.time_base,
-            underruns: ex.rig.underruns,
-            samples: n_samples,
-            disturbances: ex.disturbances,
-            interrupted: ex.interrupted,
-            error: ex.error,
-        })
     }
+    header.extend(corrections_header(plan, &results));
+    if let Some(sh) = notes.shard {
+        header.push(format!(
+            "shard {sh} of the sweep (conditions i with i mod {} = {}); `robofly merge --out DIR` \
+                 with the other shards' folders analyses them together",
+            sh.count,
+            sh.index - 1
+        ));
+    }
+    if partial {
+        header.push(format!(
+            "PARTIAL: {} of {} conditions complete{}{}",
+            complete.len(),
+            plan.conditions.len(),
+            if ex.interrupted {
+                "; interrupted by a signal"
+            } else {
+                ""
+            },
+            ex.error
+                .as_ref()
+                .map(|e| format!("; stopped by an error: {e}"))
+                .unwrap_or_default()
+        ));
+    }
+    if ex.disturbances.any() {
+        header.push(format!(
+            "DISTURBED: foreign writers {} (setpoints) / {} (rig topics)",
+            ex.disturbances.rig_foreign_writers,
+            ex.disturbances
+                .foreign_writers
+                .iter()
+                .map(WriterId::hex)
+                .collect::<Vec<_>>()
+                .join(",")
+        ));
+    }
+    let out = &out_dir.to_path_buf();
+    let mut report = analysis::render_markdown(&results, &header)
+        + &analysis::corrections::render_drift_markdown(&results);
+    if notes.built_in_rig && !results.is_empty() {
+        // The built-in rig's truth, by replay (see `decompose`).
+        let d = decompose::decompose(plan, &recorded, &by_file, &results)?;
+        report.push('\n');
+        report.push_str(&decompose::render_markdown(&d, &results));
+        write_atomic(
+            &out.join(files::DECOMPOSITION_CSV),
+            decompose::render_csv(&d).as_bytes(),
+        )?;
+    }
+    write_atomic(&out.join("report.md"), report.as_bytes())?;
+    write_atomic(
+        &out.join("results.csv"),
+        analysis::render_csv(&results).as_bytes(),
+    )?;
+    write_atomic(
+        &out.join("results.json"),
+        serde_json::to_string_pretty(&results)?.as_bytes(),
+    )?;
+    for m in plan.cfg.maneuver_list() {
+        write_atomic(
+            &out.join(format!("{}.svg", m.name())),
+            analysis::render_svg(m.name(), &results).as_bytes(),
+        )?;
+    }
+    if !results.is_empty() {
+        let html = html_report(plan, &recorded, &by_file, &poses, &results, &header)?;
+        crate::report::write(out, &html)?;
+    }
+    Ok(SweepOutcome {
+        out_dir: out.clone(),
+        bag_dir,
+        results,
+        total: plan.conditions.len(),
+        robot_frequency_hz: plan.robot_frequency_hz,
+        time_base: plan.time_base,
+        underruns: ex.rig.underruns,
+        samples: n_samples,
+        disturbances: ex.disturbances,
+        interrupted: ex.interrupted,
+        error: ex.error,
+    })
+}
+
+/// The windows of [`Recording::Schedule`].
+fn windows_from_schedule(
+    plan: &SweepPlan,
+    by_file: &[Vec<analysis::Sample>],
+) -> BTreeMap<usize, Recorded> {
+    let dt_ns = (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64;
+    plan.schedule
+        .iter()
+        .filter_map(|s| {
+            let (from, to) = s.window_ns;
+            let file_index = by_file
+                .iter()
+                .position(|f| analysis::window(&s.name, f, from, to, dt_ns).is_ok())?;
+            Some((
+                s.index,
+                Recorded {
+                    file_index,
+                    window_ns: s.window_ns,
+                    segment_ns: (s.start_ns, s.end_ns),
+                },
+            ))
+        })
+        .collect()
+}
+
+/// The HTML report's inputs from an analysed recording.
+fn html_report(
+    plan: &SweepPlan,
+    recorded: &[(usize, Recorded)],
+    by_file: &[Vec<analysis::Sample>],
+    poses: &PoseRecord,
+    results: &[ConditionResult],
+    header: &[String],
+) -> anyhow::Result<crate::report::Report> {
+    let static_model = match StaticLoadMode::from_key(&plan.cfg.static_load) {
+        Ok(StaticLoadMode::Model) => Some(analysis::static_load::StaticModel::new(&plan.rig)?),
+        _ => None,
+    };
+    let conditions = recorded
+        .iter()
+        .zip(results)
+        .map(|((i, rec), r)| crate::report::ConditionInput {
+            result: r,
+            wingbeat: &plan.conditions[*i].wingbeat,
+            window: crate::report::TraceWindow {
+                condition: &r.name,
+                samples: by_file.get(rec.file_index).map_or(&[][..], Vec::as_slice),
+                window_ns: rec.window_ns,
+                wingbeats: plan.cfg.wingbeats.saturating_sub(plan.cfg.discard).max(1),
+                joints: poses
+                    .joints
+                    .get(rec.file_index)
+                    .map_or(&[][..], Vec::as_slice),
+            },
+        })
+        .collect();
+    let inputs = crate::report::Inputs {
+        title: plan.cfg.name.clone(),
+        header: header.to_vec(),
+        conditions,
+        maneuvers: plan
+            .cfg
+            .maneuver_list()
+            .iter()
+            .map(|m| m.name().to_string())
+            .collect(),
+        qs: time_base::fly_prediction_config(&plan.rig, &plan.pair),
+        fly: crate::report::FlyScale {
+            frame: SensorToStroke::from_geometry(&rig_model::RigGeometry::new(&plan.rig)),
+            force_ratio: plan.pair.force_ratio(),
+            moment_ratio: plan.pair.moment_ratio(),
+            scales: NondimScales::fly(plan.fly_frequency_hz),
+        },
+        static_model: static_model.as_ref(),
+    };
+    Ok(crate::report::build(&inputs)?)
 }
 
 fn unix_s() -> u64 {
