@@ -1,0 +1,325 @@
+//! The HTML report of a short sweep (two maneuvers, two steps, all four variants): its
+//! structure (every page, every plot, finite numbers, nothing from the network), the tables
+//! for scripts, `robofly report` reproducing the sweep's `results.csv` byte for byte from the
+//! run folder and from the bare bag, and — in headless Chromium inside the test's private
+//! network namespace — a page that renders without a script error and is not blank.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+use robofly::cli::{Command as Cli, ReportArgs};
+use robofly::sweep::{SweepConfig, SweepPlan, SweepRun};
+use robofly::transport::ros2::NetworkConfig;
+
+const MANEUVERS: [&str; 2] = ["fz_up", "my_up"];
+
+/// Run the short sweep into `tmp/run`; its folder and number of analysed conditions.
+fn short_sweep(tmp: &Path, variants: &[&str]) -> (PathBuf, usize) {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let cfg = SweepConfig {
+        name: "report-test".into(),
+        maneuvers: MANEUVERS.iter().map(|m| m.to_string()).collect(),
+        variants: variants.iter().map(|v| v.to_string()).collect(),
+        steps: Some(2),
+        wingbeats: 3,
+        discard: 1,
+        blend_s: 1.0,
+        blend_out_s: 0.5,
+        rig: repo.join("config/rig/robofly.toml"),
+        ..SweepConfig::default()
+    };
+    let sweep_file = tmp.join("sweep.toml");
+    std::fs::write(&sweep_file, toml::to_string(&cfg).expect("toml")).expect("write sweep");
+    let out = tmp.join("run");
+    let plan = SweepPlan::load(&sweep_file).expect("plan");
+    let mut run = SweepRun::create(plan, &out).expect("run folder");
+    let ex = run.execute(
+        NetworkConfig::from_env().expect("network"),
+        &Arc::new(AtomicBool::new(false)),
+    );
+    let o = run.finish(ex).expect("sweep");
+    assert!(o.is_clean(), "{:?}", o.error);
+    (out, o.results.len())
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+fn report(dir: &Path, out: &Path) {
+    robofly::commands::run(Cli::Report(ReportArgs {
+        dir: dir.to_path_buf(),
+        out: Some(out.to_path_buf()),
+        sweep: None,
+    }))
+    .unwrap_or_else(|e| panic!("robofly report {}: {e:#}", dir.display()));
+}
+
+/// Every non-empty field of a CSV that parses as a number is finite; the rows.
+fn csv_rows(text: &str) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .expect("header")
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    for r in &rows {
+        assert_eq!(r.len(), header.len(), "{r:?}");
+        for f in r {
+            if let Ok(v) = f.parse::<f64>() {
+                assert!(v.is_finite(), "{f} in {r:?}");
+            }
+            assert!(!f.eq_ignore_ascii_case("nan") && !f.contains("inf"), "{r:?}");
+        }
+    }
+    (header, rows)
+}
+
+#[test]
+fn a_short_sweep_writes_the_html_report_and_robofly_report_reproduces_its_results() {
+    robofly::netns::isolated_test(
+        "a_short_sweep_writes_the_html_report_and_robofly_report_reproduces_its_results",
+        || {
+            let tmp = tempfile::tempdir().expect("tempdir");
+            let variants = ["full", "deviation_only", "rotation_only", "stroke_only"];
+            let (run, n) = short_sweep(tmp.path(), &variants);
+            // 1 baseline + 2 repeats + 2 maneuvers × 2 steps × 4 variants.
+            assert_eq!(n, 3 + 2 * 2 * 4);
+            let html = read(&run.join("report.html"));
+            assert!(html.starts_with("<!DOCTYPE html>"));
+            assert!(html.contains("<section class=\"page\" id=\"global\">"));
+            // Global grid + per maneuver: (a) grid, (b), (c), off-axis, tracking.
+            assert_eq!(
+                html.matches("<svg").count(),
+                1 + 5 * MANEUVERS.len(),
+                "plots"
+            );
+            for m in MANEUVERS {
+                let start = html
+                    .find(&format!("id=\"m-{m}\""))
+                    .unwrap_or_else(|| panic!("no page for {m}"));
+                let page = &html[start..];
+                let page = &page[..page.find("</section>").expect("end of page")];
+                for part in ["<b>(a)</b>", "<b>(b)</b>", "<b>(c)</b>", "Off-axis", "tracking"] {
+                    assert!(page.contains(part), "{m}: no {part}");
+                }
+                assert_eq!(page.matches("<svg").count(), 5, "{m}");
+                // All four variants are in (c); none is reported missing.
+                assert!(!page.contains("Not in this sweep"), "{m}");
+                for label in ["θ only", "η only", "φ only", "α̇, erroneous"] {
+                    assert!(page.contains(label), "{m}: no {label}");
+                }
+            }
+            assert!(!html.contains("NaN") && !html.contains(">inf") && !html.contains("-inf"));
+            // Self-contained: the only URL is the SVG namespace.
+            assert_eq!(
+                html.matches("http").count(),
+                html.matches("http://www.w3.org/2000/svg").count()
+                    + html.matches("http-equiv").count(),
+                "a reference outside the file"
+            );
+
+            // The tidy table: one row per condition × component, finite numbers, a ratio
+            // exactly where the target is not zero.
+            let (header, rows) = csv_rows(&read(&run.join("components.csv")));
+            assert_eq!(rows.len(), n * 6);
+            let col = |name: &str| {
+                header
+                    .iter()
+                    .position(|h| h == name || h.starts_with(&format!("{name} [")))
+                    .unwrap_or_else(|| panic!("no column {name} in {header:?}"))
+            };
+            assert_eq!(header[col("target")], "target [seed]");
+            let (target, meas, ratio, on_axis, man) = (
+                col("target"),
+                col("measured"),
+                col("measured_over_target"),
+                col("on_axis"),
+                col("maneuver"),
+            );
+            let mut zero_steps = 0;
+            for r in &rows {
+                assert!(!r[meas].is_empty(), "measured missing: {r:?}");
+                let t: f64 = r[target].parse().expect("target");
+                assert_eq!(r[ratio].is_empty(), t == 0.0, "{r:?}");
+                if r[on_axis] == "true" && !r[man].is_empty() && t == 0.0 {
+                    zero_steps += 1;
+                }
+            }
+            assert_eq!(zero_steps, 2 * 4, "the 0 × max steps");
+            let json: serde_json::Value =
+                serde_json::from_str(&read(&run.join("components.json"))).expect("json");
+            assert_eq!(json["rows"].as_array().map(Vec::len), Some(n * 6));
+            assert_eq!(json["units"]["target"], "seed");
+
+            // One trace per condition: 100 bins × 6 components.
+            let traces: Vec<PathBuf> = std::fs::read_dir(run.join("traces"))
+                .expect("traces")
+                .map(|e| e.expect("entry").path())
+                .collect();
+            assert_eq!(traces.len(), n);
+            for t in &traces {
+                let (_, rows) = csv_rows(&read(t));
+                assert_eq!(rows.len(), 100 * 6, "{}", t.display());
+            }
+
+            // `robofly report` from the run folder and from the bare bag: the sweep's
+            // results.csv byte for byte; the same inputs give the same report bytes.
+            let results = read(&run.join("results.csv"));
+            let again = tmp.path().join("again");
+            report(&run, &again);
+            assert_eq!(read(&again.join("results.csv")), results);
+            assert_eq!(
+                read(&again.join("components.csv")),
+                read(&run.join("components.csv"))
+            );
+            let html_again = read(&again.join("report.html"));
+            report(&run, &again);
+            assert_eq!(read(&again.join("report.html")), html_again, "deterministic");
+            let from_bag = tmp.path().join("from-bag");
+            report(&run.join("bag"), &from_bag);
+            assert_eq!(read(&from_bag.join("results.csv")), results);
+            assert!(from_bag.join("sweep.toml").is_file() && from_bag.join("rig.toml").is_file());
+        },
+    );
+}
+
+/// Chromium: `$ROBOFLY_CHROMIUM`, else `chromium` on the PATH (scripts/setup-test-deps
+/// installs the Debian package).
+fn chromium() -> PathBuf {
+    let candidates: Vec<PathBuf> = std::env::var_os("ROBOFLY_CHROMIUM")
+        .map(PathBuf::from)
+        .into_iter()
+        .chain(["/usr/bin/chromium", "/usr/bin/chromium-browser"].map(PathBuf::from))
+        .collect();
+    candidates
+        .iter()
+        .find(|p| p.is_file())
+        .cloned()
+        .unwrap_or_else(|| {
+            panic!("Chromium not found in {candidates:?}; run scripts/setup-test-deps")
+        })
+}
+
+/// Run headless Chromium on `url` with `args`; (stdout, stderr). A run that does not end
+/// within two minutes is killed and fails the test (a hang guard, not a timing check).
+fn headless(url: &str, args: &[String]) -> (String, String) {
+    let profile = tempfile::tempdir().expect("profile dir");
+    let mut cmd = Command::new(chromium());
+    cmd.args([
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--enable-logging=stderr",
+        "--v=0",
+    ])
+    .arg(format!("--user-data-dir={}", profile.path().display()))
+    .args(args)
+    .arg(url)
+    .stdin(Stdio::null())
+    .stdout(Stdio::piped())
+    .stderr(Stdio::piped());
+    let mut child = cmd.spawn().expect("start chromium");
+    let (mut out, mut err) = (child.stdout.take().expect("out"), child.stderr.take().expect("err"));
+    let ho = std::thread::spawn(move || {
+        let mut s = String::new();
+        std::io::Read::read_to_string(&mut out, &mut s).ok();
+        s
+    });
+    let he = std::thread::spawn(move || {
+        let mut s = String::new();
+        std::io::Read::read_to_string(&mut err, &mut s).ok();
+        s
+    });
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("wait") {
+            break s;
+        }
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("chromium did not finish on {url}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    };
+    let (o, e) = (ho.join().expect("out"), he.join().expect("err"));
+    assert!(status.success(), "chromium: {status}\n{e}");
+    (o, e)
+}
+
+#[test]
+fn the_report_renders_in_headless_chromium_without_errors() {
+    robofly::netns::isolated_test(
+        "the_report_renders_in_headless_chromium_without_errors",
+        || {
+            let tmp = tempfile::tempdir().expect("tempdir");
+            let (run, _) = short_sweep(tmp.path(), &["full"]);
+            let page = run.join("report.html");
+            let url = format!("file://{}", page.display());
+            // The DOM after the page's script ran: it marks the page rendered and counts
+            // the plots, and writes any script error into the page.
+            let (dom, log) = headless(&url, &["--dump-dom".into()]);
+            assert!(dom.contains("data-rendered=\"yes\""), "the page's script did not run:\n{log}");
+            assert!(
+                dom.contains(&format!("data-plots=\"{}\"", 1 + 5 * MANEUVERS.len())),
+                "plots in the DOM"
+            );
+            assert!(!dom.contains("id=\"report-errors\""), "script errors: {dom}");
+            let console: Vec<&str> = log.lines().filter(|l| l.contains(":CONSOLE")).collect();
+            assert!(console.is_empty(), "console messages: {console:?}");
+            // Screenshots of the global page and of a maneuver page are not blank.
+            for (name, fragment) in [("global", "#global"), ("maneuver", "#m-fz_up")] {
+                let png = tmp.path().join(format!("{name}.png"));
+                headless(
+                    &format!("{url}{fragment}"),
+                    &[
+                        format!("--screenshot={}", png.display()),
+                        "--window-size=1100,1400".into(),
+                        "--hide-scrollbars".into(),
+                    ],
+                );
+                let (mean, var, ink) = pixel_stats(&png);
+                assert!(
+                    var > 100.0 && ink > 0.02,
+                    "{name}: a blank page (luminance mean {mean:.1}, variance {var:.1}, non-background {ink:.3})"
+                );
+            }
+        },
+    );
+}
+
+/// Luminance mean and variance of a PNG, and the fraction of pixels that differ from its
+/// most common value (the background).
+fn pixel_stats(p: &Path) -> (f64, f64, f64) {
+    let decoder = png::Decoder::new(std::fs::File::open(p).expect("png"));
+    let mut reader = decoder.read_info().expect("png header");
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).expect("png frame");
+    let ch = info.color_type.samples();
+    assert!(ch >= 3 && info.bit_depth == png::BitDepth::Eight, "{:?}", info);
+    let lum: Vec<u8> = buf[..info.buffer_size()]
+        .chunks(ch)
+        .map(|px| ((u32::from(px[0]) * 3 + u32::from(px[1]) * 6 + u32::from(px[2])) / 10) as u8)
+        .collect();
+    let n = lum.len() as f64;
+    let mean = lum.iter().map(|v| f64::from(*v)).sum::<f64>() / n;
+    let var = lum.iter().map(|v| (f64::from(*v) - mean).powi(2)).sum::<f64>() / n;
+    let mut hist = [0usize; 256];
+    for v in &lum {
+        hist[*v as usize] += 1;
+    }
+    let bg = hist.iter().enumerate().max_by_key(|(_, c)| **c).map_or(0, |(i, _)| i);
+    let ink = lum.iter().filter(|v| (i32::from(**v) - bg as i32).abs() > 8).count() as f64 / n;
+    (mean, var, ink)
+}
