@@ -68,7 +68,7 @@ header h1{margin:4px 0 6px;font-size:22px}
 header ul{margin:4px 0;padding-left:18px;font-size:12px;color:#ccd}
 nav{position:sticky;top:0;background:#fff;border-bottom:1px solid #ccc;padding:6px 20px;z-index:2}
 nav a{margin-right:14px;text-decoration:none;color:#2450b0;font-weight:600}
-.page{padding:12px 20px 30px;border-bottom:3px solid #ddd;background:#fff}
+.page{scroll-margin-top:40px;padding:12px 20px 30px;border-bottom:3px solid #ddd;background:#fff}
 body:has(.page:target) .page:not(:target){display:none}
 h2{margin:6px 0}
 figure{margin:10px 0}
@@ -165,6 +165,7 @@ fn phase_axes(k: usize, legend: bool) -> Axes {
         y_label: format!("{} (seed units)", star_name(k)),
         x_range: Some((0.0, 1.0)),
         legend,
+        legend_lower: false,
     }
 }
 
@@ -191,7 +192,8 @@ fn global_page(s: &mut String, report: &Report) -> Result<(), ReportError> {
                  measurement (grey; mean of the {} kept wingbeats, band ± one standard deviation across them), the \
                  quasi-steady model with translational forces only (blue) and with the corrected rotational force (red, \
                  wing pitch rate η̇). The measurement holds the wings' inertia and added mass, which the quasi-steady \
-                 model leaves out; they average out over the wingbeat. {UNITS_NOTE}</figcaption></figure>\n",
+                 model leaves out; they average out over the wingbeat. These are total loads: they hold the sensor's zero (the tare in \
+                 force, or the untared zero: see the header), which the increments of the maneuver pages cancel. {UNITS_NOTE}</figcaption></figure>\n",
                 plot::grid(&panels, GRID)?,
                 t.wingbeats
             );
@@ -275,13 +277,14 @@ fn note(r: &crate::analysis::ConditionResult) -> String {
     v.join("; ")
 }
 
-fn step_axes(title: String, y: String, legend: bool) -> Axes {
+fn step_axes(title: String, y: String, falling: bool) -> Axes {
     Axes {
         title,
         x_label: "step: strength (fraction of the maneuver's maximum)".into(),
         y_label: y,
         x_range: None,
-        legend,
+        legend: true,
+        legend_lower: falling,
     }
 }
 
@@ -349,6 +352,11 @@ fn maneuver_page(s: &mut String, report: &Report, m: &str) -> Result<(), ReportE
             top
         );
     }
+    // Targets falling with the step (F*z up, M*y up): legends below the lines.
+    let falling = full
+        .iter()
+        .max_by(|a, b| a.result.fraction.total_cmp(&b.result.fraction))
+        .is_some_and(|c| c.result.target < 0.0);
     s.push_str("<div class=\"row\">\n");
     // (b) on-axis against the step.
     let pts = |f: &dyn Fn(&ConditionView) -> f64| -> Vec<(f64, f64)> {
@@ -380,7 +388,7 @@ fn maneuver_page(s: &mut String, report: &Report, m: &str) -> Result<(), ReportE
             &step_axes(
                 format!("{m}: Δ{q} against the step"),
                 format!("Δ{q} (seed units)"),
-                true
+                falling
             ),
             &lines,
             CHART
@@ -422,7 +430,7 @@ fn maneuver_page(s: &mut String, report: &Report, m: &str) -> Result<(), ReportE
             &step_axes(
                 format!("{m}: variants"),
                 format!("Δ{q} measured (seed units)"),
-                true
+                falling
             ),
             &vlines,
             CHART
@@ -457,7 +465,7 @@ fn maneuver_page(s: &mut String, report: &Report, m: &str) -> Result<(), ReportE
             &step_axes(
                 format!("{m}: off-axis increments"),
                 "ΔF*, ΔM* (seed units)".into(),
-                true
+                false
             ),
             &off,
             CHART
@@ -490,7 +498,7 @@ fn maneuver_page(s: &mut String, report: &Report, m: &str) -> Result<(), ReportE
             &step_axes(
                 format!("{m}: joint tracking error"),
                 "RMS tracking error (°)".into(),
-                true
+                false
             ),
             &tl,
             CHART

@@ -80,6 +80,9 @@ pub struct Axes {
     pub x_range: Option<(f64, f64)>,
     /// Draw the legend.
     pub legend: bool,
+    /// Put the legend in the lower left corner instead of the upper left one (for data that
+    /// falls from left to right).
+    pub legend_lower: bool,
 }
 
 /// A drawing failed (the SVG backend writes into a string, so this is a plotting bug).
@@ -297,7 +300,11 @@ fn draw<DB: DrawingBackend>(
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(190, 190, 190))
             .label_font(("sans-serif", 11))
-            .position(SeriesLabelPosition::UpperLeft)
+            .position(if axes.legend_lower {
+                SeriesLabelPosition::LowerLeft
+            } else {
+                SeriesLabelPosition::UpperLeft
+            })
             .draw()?;
     }
     Ok(())
