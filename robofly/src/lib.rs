@@ -2,7 +2,7 @@
 //! recording and analysis.
 //!
 //! Layers inside the crate (each a module folder; arrows point at what a module uses):
-//! `commands` → `sweep` → (`controller`, `rig`, `record`, `analysis`) → `interface`
+//! `commands` → `sweep` → (`controller`, `rig`, `record`, `report` → `analysis`) → `interface`
 //! (wire types, topics, joint types, transports).
 #![warn(missing_docs)]
 

@@ -75,7 +75,10 @@ fn csv_rows(text: &str) -> (Vec<String>, Vec<Vec<String>>) {
             if let Ok(v) = f.parse::<f64>() {
                 assert!(v.is_finite(), "{f} in {r:?}");
             }
-            assert!(!f.eq_ignore_ascii_case("nan") && !f.contains("inf"), "{r:?}");
+            assert!(
+                !f.eq_ignore_ascii_case("nan") && !f.contains("inf"),
+                "{r:?}"
+            );
         }
     }
     (header, rows)
@@ -106,7 +109,13 @@ fn a_short_sweep_writes_the_html_report_and_robofly_report_reproduces_its_result
                     .unwrap_or_else(|| panic!("no page for {m}"));
                 let page = &html[start..];
                 let page = &page[..page.find("</section>").expect("end of page")];
-                for part in ["<b>(a)</b>", "<b>(b)</b>", "<b>(c)</b>", "Off-axis", "tracking"] {
+                for part in [
+                    "<b>(a)</b>",
+                    "<b>(b)</b>",
+                    "<b>(c)</b>",
+                    "Off-axis",
+                    "tracking",
+                ] {
                     assert!(page.contains(part), "{m}: no {part}");
                 }
                 assert_eq!(page.matches("<svg").count(), 5, "{m}");
@@ -181,7 +190,11 @@ fn a_short_sweep_writes_the_html_report_and_robofly_report_reproduces_its_result
             );
             let html_again = read(&again.join("report.html"));
             report(&run, &again);
-            assert_eq!(read(&again.join("report.html")), html_again, "deterministic");
+            assert_eq!(
+                read(&again.join("report.html")),
+                html_again,
+                "deterministic"
+            );
             let from_bag = tmp.path().join("from-bag");
             report(&run.join("bag"), &from_bag);
             assert_eq!(read(&from_bag.join("results.csv")), results);
@@ -231,7 +244,10 @@ fn headless(url: &str, args: &[String]) -> (String, String) {
     .stdout(Stdio::piped())
     .stderr(Stdio::piped());
     let mut child = cmd.spawn().expect("start chromium");
-    let (mut out, mut err) = (child.stdout.take().expect("out"), child.stderr.take().expect("err"));
+    let (mut out, mut err) = (
+        child.stdout.take().expect("out"),
+        child.stderr.take().expect("err"),
+    );
     let ho = std::thread::spawn(move || {
         let mut s = String::new();
         std::io::Read::read_to_string(&mut out, &mut s).ok();
@@ -270,12 +286,18 @@ fn the_report_renders_in_headless_chromium_without_errors() {
             // The DOM after the page's script ran: it marks the page rendered and counts
             // the plots, and writes any script error into the page.
             let (dom, log) = headless(&url, &["--dump-dom".into()]);
-            assert!(dom.contains("data-rendered=\"yes\""), "the page's script did not run:\n{log}");
+            assert!(
+                dom.contains("data-rendered=\"yes\""),
+                "the page's script did not run:\n{log}"
+            );
             assert!(
                 dom.contains(&format!("data-plots=\"{}\"", 1 + 5 * MANEUVERS.len())),
                 "plots in the DOM"
             );
-            assert!(!dom.contains("id=\"report-errors\""), "script errors: {dom}");
+            assert!(
+                !dom.contains("id=\"report-errors\""),
+                "script errors: {dom}"
+            );
             let console: Vec<&str> = log.lines().filter(|l| l.contains(":CONSOLE")).collect();
             assert!(console.is_empty(), "console messages: {console:?}");
             // Screenshots of the global page and of a maneuver page are not blank.
@@ -307,19 +329,35 @@ fn pixel_stats(p: &Path) -> (f64, f64, f64) {
     let mut buf = vec![0; reader.output_buffer_size()];
     let info = reader.next_frame(&mut buf).expect("png frame");
     let ch = info.color_type.samples();
-    assert!(ch >= 3 && info.bit_depth == png::BitDepth::Eight, "{:?}", info);
+    assert!(
+        ch >= 3 && info.bit_depth == png::BitDepth::Eight,
+        "{:?}",
+        info
+    );
     let lum: Vec<u8> = buf[..info.buffer_size()]
         .chunks(ch)
         .map(|px| ((u32::from(px[0]) * 3 + u32::from(px[1]) * 6 + u32::from(px[2])) / 10) as u8)
         .collect();
     let n = lum.len() as f64;
     let mean = lum.iter().map(|v| f64::from(*v)).sum::<f64>() / n;
-    let var = lum.iter().map(|v| (f64::from(*v) - mean).powi(2)).sum::<f64>() / n;
+    let var = lum
+        .iter()
+        .map(|v| (f64::from(*v) - mean).powi(2))
+        .sum::<f64>()
+        / n;
     let mut hist = [0usize; 256];
     for v in &lum {
         hist[*v as usize] += 1;
     }
-    let bg = hist.iter().enumerate().max_by_key(|(_, c)| **c).map_or(0, |(i, _)| i);
-    let ink = lum.iter().filter(|v| (i32::from(**v) - bg as i32).abs() > 8).count() as f64 / n;
+    let bg = hist
+        .iter()
+        .enumerate()
+        .max_by_key(|(_, c)| **c)
+        .map_or(0, |(i, _)| i);
+    let ink = lum
+        .iter()
+        .filter(|v| (i32::from(**v) - bg as i32).abs() > 8)
+        .count() as f64
+        / n;
     (mean, var, ink)
 }

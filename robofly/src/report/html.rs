@@ -186,14 +186,14 @@ fn global_page(s: &mut String, report: &Report) -> Result<(), ReportError> {
                     (phase_axes(k, k == 0), lines)
                 })
                 .collect();
-            let _ = write!(
+            let _ = writeln!(
                 s,
                 "<figure>{}<figcaption>The global (unmodified) wingbeat over one wingbeat, as seed Fig. 10.2: the rig's \
                  measurement (grey; mean of the {} kept wingbeats, band ± one standard deviation across them), the \
                  quasi-steady model with translational forces only (blue) and with the corrected rotational force (red, \
                  wing pitch rate η̇). The measurement holds the wings' inertia and added mass, which the quasi-steady \
                  model leaves out; they average out over the wingbeat. These are total loads: they hold the sensor's zero (the tare in \
-                 force, or the untared zero: see the header), which the increments of the maneuver pages cancel. {UNITS_NOTE}</figcaption></figure>\n",
+                 force, or the untared zero: see the header), which the increments of the maneuver pages cancel. {UNITS_NOTE}</figcaption></figure>",
                 plot::grid(&panels, GRID)?,
                 t.wingbeats
             );
@@ -332,13 +332,13 @@ fn maneuver_page(s: &mut String, report: &Report, m: &str) -> Result<(), ReportE
                 (phase_axes(k, false), lines)
             })
             .collect();
-        let _ = write!(
+        let _ = writeln!(
             s,
             "<figure>{}<figcaption><b>(a)</b> The six components over one wingbeat (mean of the kept wingbeats; band: ± one \
              standard deviation across them, for the global wingbeat and the strongest step). <span class=\"legend\">\
              <span><i class=\"sw\" style=\"background:rgb({},{},{})\"></i>global wingbeat</span>\
              <span><i class=\"sw\" style=\"background:linear-gradient(90deg,rgb({},{},{}),rgb({},{},{}))\"></i>steps of the full \
-             maneuver, shading to full colour at {:.2} × max</span></span> {UNITS_NOTE}</figcaption></figure>\n",
+             maneuver, shading to full colour at {:.2} × max</span></span> {UNITS_NOTE}</figcaption></figure>",
             plot::grid(&panels, GRID)?,
             GREY.0,
             GREY.1,
@@ -378,12 +378,12 @@ fn maneuver_page(s: &mut String, report: &Report, m: &str) -> Result<(), ReportE
         )
         .dashed(),
     ];
-    let _ = write!(
+    let _ = writeln!(
         s,
         "<figure>{}<figcaption><b>(b)</b> Δ{q} on the maneuver's axis against the step, relative to the global wingbeat: the \
          maneuver model's target, the rig's measurement scaled to the fly, and the quasi-steady model of the same wingbeat \
          with translational forces only, with the corrected rotational force (η̇), and with the seed's erroneous one (α̇, \
-         dashed, for reference).</figcaption></figure>\n",
+         dashed, for reference).</figcaption></figure>",
         plot::chart(
             &step_axes(
                 format!("{m}: Δ{q} against the step"),
@@ -421,11 +421,11 @@ fn maneuver_page(s: &mut String, report: &Report, m: &str) -> Result<(), ReportE
             .markers(),
         );
     }
-    let _ = write!(
+    let _ = writeln!(
         s,
         "<figure>{}<figcaption><b>(c)</b> The contributions of the three wing angles: Δ{q} measured for the full maneuvering \
          wingbeat and for wingbeats where only θ, only η or only φ follows the maneuver (the others the global \
-         wingbeat).{}</figcaption></figure>\n",
+         wingbeat).{}</figcaption></figure>",
         plot::chart(
             &step_axes(
                 format!("{m}: variants"),
@@ -457,10 +457,10 @@ fn maneuver_page(s: &mut String, report: &Report, m: &str) -> Result<(), ReportE
             .markers()
         })
         .collect();
-    let _ = write!(
+    let _ = writeln!(
         s,
         "<figure>{}<figcaption>Off-axis increments (measured, full maneuver): what the maneuver changes on the five other \
-         components.</figcaption></figure>\n",
+         components.</figcaption></figure>",
         plot::chart(
             &step_axes(
                 format!("{m}: off-axis increments"),
@@ -490,10 +490,10 @@ fn maneuver_page(s: &mut String, report: &Report, m: &str) -> Result<(), ReportE
         Line::new("deviation θ", GREEN, track(1)).markers(),
         Line::new("rotation η", BLUE, track(2)).markers(),
     ];
-    let _ = write!(
+    let _ = writeln!(
         s,
         "<figure>{}<figcaption>Joint tracking error per step: RMS of executed − commanded angle over the averaging window, \
-         the larger of the two wings (full maneuver).</figcaption></figure>\n",
+         the larger of the two wings (full maneuver).</figcaption></figure>",
         plot::chart(
             &step_axes(
                 format!("{m}: joint tracking error"),

@@ -329,7 +329,7 @@ mod tests {
             vec![(0.0, 0.0), (0.5, f64::NAN), (1.0, -7.8e-5)],
         )
         .markers();
-        let svg = chart(&axes, &[l.clone()], (400, 300)).expect("chart");
+        let svg = chart(&axes, std::slice::from_ref(&l), (400, 300)).expect("chart");
         assert!(svg.starts_with("<svg"), "{}", &svg[..80]);
         assert!(svg.contains("measured") && svg.contains("(×10⁻⁵)"), "{svg}");
         assert!(!svg.contains("NaN") && !svg.contains("inf"));

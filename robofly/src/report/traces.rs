@@ -107,6 +107,9 @@ pub enum TraceError {
     },
 }
 
+/// One value per phase bin and component.
+pub type PerBin = Vec<[f64; 6]>;
+
 /// The measured part of a [`Trace`]: `(mean, sd)` per bin, fly scale. `robot_mean` is the
 /// condition's analysed mean (stroke-plane frame, N, N·m); `static_model`, when given, is
 /// subtracted at every sample's recorded pose (a sample without one is left as it is — the
@@ -117,7 +120,7 @@ pub fn measured(
     robot_mean: &[f64; 6],
     static_model: Option<&StaticModel>,
     fly: &FlyScale,
-) -> Result<(Vec<[f64; 6]>, Vec<[f64; 6]>), TraceError> {
+) -> Result<(PerBin, PerBin), TraceError> {
     let (from, to) = w.window_ns;
     let lo = w.samples.partition_point(|s| s.t_ns < from);
     let hi = w.samples.partition_point(|s| s.t_ns < to);
@@ -215,6 +218,7 @@ pub fn quasi_steady(
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)] // bins × axes read clearer with indices
 mod tests {
     use super::*;
 
