@@ -288,11 +288,14 @@ mod tests {
         w.finish().unwrap();
     }
 
+    /// Per window handed out: its index, sample times and joint-state times (ms).
+    type Got = Vec<(usize, Vec<i64>, Vec<i64>)>;
+
     fn collect(
         dir: &Path,
         windows: &[WindowSpan],
         joints: bool,
-    ) -> Result<(StreamSummary, Vec<(usize, Vec<i64>, Vec<i64>)>), StreamError> {
+    ) -> Result<(StreamSummary, Got), StreamError> {
         let mut got = Vec::new();
         let s = stream_windows(
             dir,

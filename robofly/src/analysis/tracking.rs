@@ -724,6 +724,17 @@ mod tests {
                         .expect("write");
                     mem.setpoints
                         .extend(trajectory_points(&jt).expect("points"));
+                    // The rig's 20 steps of the chunk, as one recorded batch.
+                    let mut batch = JointStateBatch {
+                        header: Header {
+                            stamp: Time::from_nanos(t),
+                            frame_id: String::new(),
+                        },
+                        sample_period_ns: 1_000_000,
+                        first_index: (t / 1_000_000) as u64,
+                        name: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
+                        ..Default::default()
+                    };
                     for k in 0..20 {
                         let ts = t + k * 1_000_000;
                         let s = JointSample {
@@ -731,20 +742,12 @@ mod tests {
                             position: exe(ts, file),
                             velocity: cmd(ts),
                         };
-                        let js = JointState {
-                            header: Header {
-                                stamp: Time::from_nanos(ts),
-                                frame_id: String::new(),
-                            },
-                            name: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
-                            position: s.position.to_vec(),
-                            velocity: s.velocity.to_vec(),
-                            effort: vec![],
-                        };
-                        bag.write(&topics.joint_states, ts as u64, &js)
-                            .expect("write");
+                        batch.position.extend_from_slice(&s.position);
+                        batch.velocity.extend_from_slice(&s.velocity);
                         mem.states.push(s);
                     }
+                    bag.write(&topics.joint_state_batch, t as u64, &batch)
+                        .expect("write");
                     t += 20_000_000;
                 }
                 let (from, to) = (start + 500_000_000, end - 500_000_000);
@@ -770,7 +773,7 @@ mod tests {
         let got = track_windows(
             &dir,
             &topics.joint_setpoints,
-            &topics.joint_states,
+            &topics.joint_state_batch,
             &windows,
             1_000_000,
             &m,

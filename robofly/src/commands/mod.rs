@@ -9,6 +9,7 @@ pub mod fit;
 pub mod maneuver;
 pub mod predict;
 pub mod record;
+pub mod report;
 pub mod rig;
 pub mod scale;
 pub mod sweep;
@@ -27,5 +28,6 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Rig(a) => rig::run(&a),
         Command::Record(a) => record::run(&a),
         Command::Merge(a) => sweep::merge(&a),
+        Command::Report(a) => report::run(&a),
     }
 }

@@ -171,6 +171,26 @@ impl BagReader {
         Ok(out)
     }
 
+    /// The topics of every file's channels (from the summary section, or by scanning a file
+    /// without one).
+    pub fn topics(&self) -> Result<std::collections::BTreeSet<String>, RecordError> {
+        let mut out = std::collections::BTreeSet::new();
+        for path in &self.files {
+            if let Some(s) = scan::read_summary(path)?
+                && !s.channels.is_empty()
+            {
+                out.extend(s.channels.into_iter().map(|c| c.topic));
+                continue;
+            }
+            scan_records(path, |r| {
+                if let Record::Channel(c) = r {
+                    out.insert(c.topic);
+                }
+            })?;
+        }
+        Ok(out)
+    }
+
     /// The last metadata record named `name` (a resumed condition is recorded again later).
     pub fn metadata_named(&self, name: &str) -> Result<Option<BagMetadata>, RecordError> {
         Ok(self.metadata()?.into_iter().rev().find(|m| m.name == name))
