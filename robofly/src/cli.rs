@@ -173,6 +173,89 @@ pub enum Command {
     /// Combine the run folders of a sharded sweep (`sweep --shard I/N`) into one and report it
     /// as the unsharded sweep.
     Merge(MergeArgs),
+    /// DDS Security keystores (SROS2 layout): a CA, governance, and enclaves for the rig,
+    /// the controller and a read-only monitor.
+    Keystore(KeystoreArgs),
+}
+
+/// DDS Security of a ROS 2 participant, as ROS 2 configures it. Without `--security`, the
+/// variables `ROS_SECURITY_ENABLE=true`, `ROS_SECURITY_KEYSTORE`,
+/// `ROS_SECURITY_ENCLAVE_OVERRIDE` and `ROS_SECURITY_STRATEGY` (Enforce/Permissive) apply.
+#[derive(Debug, Clone, Default, Args)]
+pub struct SecurityArgs {
+    /// Enable DDS Security (authentication, access control, encryption) and refuse to start
+    /// without a valid enclave (as `ROS_SECURITY_ENABLE=true ROS_SECURITY_STRATEGY=Enforce`).
+    #[arg(long)]
+    pub security: bool,
+    /// The keystore (`robofly keystore create`); else `ROS_SECURITY_KEYSTORE`.
+    #[arg(long, value_name = "DIR")]
+    pub keystore: Option<PathBuf>,
+    /// The enclave of this participant in the keystore; else
+    /// `ROS_SECURITY_ENCLAVE_OVERRIDE`, else the command's own (`/robofly/rig`,
+    /// `/robofly/controller`).
+    #[arg(long, value_name = "PATH")]
+    pub enclave: Option<String>,
+}
+
+impl SecurityArgs {
+    /// As [`crate::security::SecurityFlags`].
+    pub fn flags(&self) -> crate::security::SecurityFlags {
+        crate::security::SecurityFlags {
+            enable: self.security,
+            keystore: self.keystore.clone(),
+            enclave: self.enclave.clone(),
+        }
+    }
+}
+
+/// `robofly keystore`.
+#[derive(Debug, Args)]
+pub struct KeystoreArgs {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: KeystoreCommand,
+}
+
+/// The `robofly keystore` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum KeystoreCommand {
+    /// Create a keystore in DIR (or add enclaves to an existing one, signed by its CA): the
+    /// CA, the governance document, and one enclave per path. An enclave's role follows its
+    /// last name: `…/rig` runs the rig, `…/controller` may drive it, anything else only reads.
+    Create(KeystoreCreateArgs),
+    /// Check the enclaves of a keystore: files, certificates and signatures.
+    Check(KeystoreCheckArgs),
+}
+
+/// `robofly keystore create`.
+#[derive(Debug, Args)]
+pub struct KeystoreCreateArgs {
+    /// The keystore directory.
+    pub dir: PathBuf,
+    /// Enclaves to create (absolute paths, comma-separated).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "/robofly/rig,/robofly/controller,/robofly/monitor"
+    )]
+    pub enclaves: Vec<String>,
+    /// Namespace of the rig's topics and services the permissions are written for.
+    #[arg(long, default_value = "/robofly")]
+    pub namespace: String,
+    /// Validity of the certificates and permissions (days).
+    #[arg(long, default_value_t = 3650,
+          value_parser = clap::value_parser!(u32).range(1..=36500))]
+    pub days: u32,
+}
+
+/// `robofly keystore check`.
+#[derive(Debug, Args)]
+pub struct KeystoreCheckArgs {
+    /// The keystore directory.
+    pub dir: PathBuf,
+    /// Enclaves to check (comma-separated); default: every enclave in the keystore.
+    #[arg(long, value_delimiter = ',')]
+    pub enclaves: Vec<String>,
 }
 
 /// `robofly bag`.
@@ -251,6 +334,10 @@ pub struct SweepArgs {
           value_parser = clap::value_parser!(u16).range(1..=256),
           conflicts_with_all = ["resume", "shard", "external_rig"])]
     pub jobs: u16,
+    /// DDS Security of the controller (default enclave `/robofly/controller`); the built-in
+    /// rig, if any, uses `/robofly/rig` of the same keystore. Off by default.
+    #[command(flatten)]
+    pub security: SecurityArgs,
 }
 
 /// `robofly merge`.
@@ -299,6 +386,9 @@ pub struct RigArgs {
     /// Stop after this much rig time (s); default: until SIGINT/SIGTERM.
     #[arg(long, value_parser = positive_seconds)]
     pub max_time_s: Option<f64>,
+    /// DDS Security (default enclave `/robofly/rig`).
+    #[command(flatten)]
+    pub security: SecurityArgs,
 }
 
 fn positive_seconds(s: &str) -> Result<f64, String> {

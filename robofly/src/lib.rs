@@ -26,4 +26,4 @@ pub mod rig;
 pub mod sweep;
 pub mod wingbeat_io;
 
-pub use interface::{topics, transport, wire};
+pub use interface::{security, topics, transport, wire};

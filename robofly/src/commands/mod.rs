@@ -6,6 +6,7 @@ pub mod bag;
 mod common;
 pub use common::describe as describe_maneuver;
 pub mod fit;
+pub mod keystore;
 pub mod maneuver;
 pub mod predict;
 pub mod rig;
@@ -25,5 +26,6 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Bag(a) => bag::run(&a),
         Command::Rig(a) => rig::run(&a),
         Command::Merge(a) => sweep::merge(&a),
+        Command::Keystore(a) => keystore::run(&a),
     }
 }

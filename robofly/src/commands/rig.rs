@@ -11,6 +11,7 @@ use kinematics::wingbeat::Wing;
 
 use crate::cli::{RigArgs, TransportChoice};
 use crate::rig::{ClockMode, RigNodeConfig};
+use crate::security::{RIG_ENCLAVE, SecurityConfig};
 use crate::topics::Topics;
 use crate::transport::TransportKind;
 use crate::transport::ros2::NetworkConfig;
@@ -46,12 +47,16 @@ pub fn run(args: &RigArgs) -> anyhow::Result<()> {
         TransportChoice::Iceoryx2 => TransportKind::Iceoryx2,
     };
     let net = NetworkConfig::from_env()?;
+    let security = SecurityConfig::resolve(&args.security.flags(), RIG_ENCLAVE)?;
+    if security.is_some() && kind != TransportKind::Ros2 {
+        anyhow::bail!("DDS Security applies to the ROS 2 transport only (--transport ros2)");
+    }
     let stop = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(sig, stop.clone())?;
     }
     let line = format!(
-        "robofly rig: node {ns}/rig on {transport}, {mode}; ROS_DOMAIN_ID {domain}, {reach}; \
+        "robofly rig: node {ns}/rig on {transport}, {mode}; ROS_DOMAIN_ID {domain}, {reach}; {sec}; \
          topics {w}, {wb}, {js}, {sp}, /diagnostics, /clock; services {bs}, {ta}, {pa}, {es}",
         ns = topics.namespace,
         transport = match kind {
@@ -64,6 +69,10 @@ pub fn run(args: &RigArgs) -> anyhow::Result<()> {
             "real time"
         },
         domain = net.domain_id,
+        sec = match &security {
+            Some(s) => format!("DDS Security enclave {}", s.enclave_dir().display()),
+            None => "no DDS Security".into(),
+        },
         reach = if net.localhost_only {
             "localhost only"
         } else {
@@ -84,7 +93,16 @@ pub fn run(args: &RigArgs) -> anyhow::Result<()> {
             let _ = writeln!(std::io::stderr(), "{line}");
         }
     });
-    let report = crate::rig::run_rig_sim(kind, net, &cfg, rig, args.seed, stop, Some(tx))?;
+    let report = crate::rig::run_rig_sim(
+        kind,
+        net,
+        security.as_ref(),
+        &cfg,
+        rig,
+        args.seed,
+        stop,
+        Some(tx),
+    )?;
     let _ = announce.join();
     let mut out = std::io::stdout().lock();
     writeln!(

@@ -11,6 +11,8 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use crate::cli::{MergeArgs, SweepArgs};
+use crate::security::{CONTROLLER_ENCLAVE, RIG_ENCLAVE, SecurityConfig};
+use crate::sweep::SweepSecurity;
 use crate::sweep::{SweepPlan, SweepRun};
 use crate::transport::TransportKind;
 use crate::transport::ros2::NetworkConfig;
@@ -51,6 +53,14 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
         None => SweepPlan::load(&args.sweep)?,
     };
     let kind = plan.cfg.transport_kind().map_err(anyhow::Error::msg)?;
+    let security = SecurityConfig::resolve(&args.security.flags(), CONTROLLER_ENCLAVE)?;
+    if security.is_some() {
+        anyhow::ensure!(
+            kind == TransportKind::Ros2,
+            "DDS Security applies to the ROS 2 transport only"
+        );
+        anyhow::ensure!(args.jobs == 1, "--jobs runs without DDS Security");
+    }
     if args.jobs > 1 {
         return run_jobs(args, plan, kind);
     }
@@ -78,6 +88,10 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
     };
     if args.external_rig {
         run.use_external_rig(&args.namespace)?;
+    }
+    if let Some(controller) = security {
+        let rig = SecurityConfig::new(&controller.keystore, RIG_ENCLAVE)?;
+        run.use_security(SweepSecurity { controller, rig });
     }
     if let Some(sh) = args.shard {
         run.set_shard(sh)?;

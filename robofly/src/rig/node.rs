@@ -1051,11 +1051,13 @@ pub fn run_rig<T: Transport, B: RigBackend>(
 
 /// Run the simulated rig (`sim_rig` with `rig`, noise seed `seed`) as a node named
 /// `/robofly/rig` on the chosen transport until `stop` is set (or `cfg.max_time_s`).
-/// For ROS 2, `net` gives the domain and localhost-only mode. `ready` receives the rig's
+/// For ROS 2, `net` gives the domain and localhost-only mode and `security` the DDS Security
+/// enclave (if any). `ready` receives the rig's
 /// writer ids (wrench_batch, joint_states, diagnostics, wrench) once its endpoints exist.
 pub fn run_rig_sim(
     kind: crate::transport::TransportKind,
     net: crate::transport::ros2::NetworkConfig,
+    security: Option<&crate::security::SecurityConfig>,
     cfg: &RigNodeConfig,
     rig: sim_rig::config::RigConfig,
     seed: u64,
@@ -1078,7 +1080,7 @@ pub fn run_rig_sim(
     }
     match kind {
         crate::transport::TransportKind::Ros2 => go(
-            crate::transport::ros2::Ros2Transport::create("rig", net)?,
+            crate::transport::ros2::Ros2Transport::create_secure("rig", net, security)?,
             &mut backend,
             cfg,
             &stop,

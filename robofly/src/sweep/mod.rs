@@ -339,6 +339,17 @@ pub struct SweepRun {
     on_condition: Option<OnCondition>,
     /// The slice of the conditions this folder runs (`--shard`); `None`: all.
     shard: Option<Shard>,
+    /// DDS Security of the controller and of the built-in rig; `None`: off.
+    security: Option<SweepSecurity>,
+}
+
+/// DDS Security of a sweep's participants (ROS 2).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SweepSecurity {
+    /// The controller's enclave.
+    pub controller: crate::security::SecurityConfig,
+    /// The built-in rig's enclave (unused with an external rig).
+    pub rig: crate::security::SecurityConfig,
 }
 
 /// What [`SweepRun::on_condition`] installs.
@@ -391,6 +402,7 @@ impl SweepRun {
             out_dir: out_dir.to_path_buf(),
             bag: Some(bag),
             external_rig: false,
+            security: None,
             topics: crate::topics::Topics::default(),
             done_before: Vec::new(),
             on_condition: None,
@@ -423,6 +435,7 @@ impl SweepRun {
             out_dir: out_dir.to_path_buf(),
             bag: Some(bag),
             external_rig: false,
+            security: None,
             topics: crate::topics::Topics::default(),
             done_before,
             on_condition: None,
@@ -562,6 +575,11 @@ impl SweepRun {
         Ok(())
     }
 
+    /// Run the controller (and the built-in rig) with DDS Security.
+    pub fn use_security(&mut self, security: SweepSecurity) {
+        self.security = Some(security);
+    }
+
     /// Call `f` for every completed condition instead of printing a line on stderr.
     pub fn on_condition(&mut self, f: impl FnMut(&ConditionDone) + 'static) {
         self.on_condition = Some(Box::new(f));
@@ -596,10 +614,14 @@ impl SweepRun {
             ..StreamConfig::default()
         };
         let result = match kind {
-            TransportKind::Ros2 => crate::transport::ros2::Ros2Transport::create("controller", net)
-                .map_err(StreamError::from)
-                .and_then(|t| Controller::new(t, scfg, session))
-                .map(|c| self.drive(c, kind, net, stop)),
+            TransportKind::Ros2 => crate::transport::ros2::Ros2Transport::create_secure(
+                "controller",
+                net,
+                self.security.as_ref().map(|s| &s.controller),
+            )
+            .map_err(StreamError::from)
+            .and_then(|t| Controller::new(t, scfg, session))
+            .map(|c| self.drive(c, kind, net, stop)),
             TransportKind::Iceoryx2 => {
                 crate::transport::iox::IoxTransport::create("robofly_controller")
                     .map_err(StreamError::from)
@@ -639,10 +661,20 @@ impl SweepRun {
             let (rig_stop, node_cfg, rig_cfg) =
                 (rig_stop.clone(), node_cfg.clone(), plan.rig.clone());
             let seed = plan.cfg.seed;
+            let security = self.security.as_ref().map(|s| s.rig.clone());
             match std::thread::Builder::new()
                 .name("rig".into())
                 .spawn(move || {
-                    crate::rig::run_rig_sim(kind, net, &node_cfg, rig_cfg, seed, rig_stop, Some(tx))
+                    crate::rig::run_rig_sim(
+                        kind,
+                        net,
+                        security.as_ref(),
+                        &node_cfg,
+                        rig_cfg,
+                        seed,
+                        rig_stop,
+                        Some(tx),
+                    )
                 }) {
                 Ok(h) => rig_thread = Some(h),
                 Err(e) => {

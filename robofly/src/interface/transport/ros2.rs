@@ -5,11 +5,14 @@
 //! domain id from `ROS_DOMAIN_ID`, and localhost-only operation when
 //! `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` or `ROS_LOCALHOST_ONLY=1` (or the
 //! config/CLI switch) — then only 127.0.0.1 is used for multicast and advertised locators.
+//! With a [`SecurityConfig`] ([`Ros2Transport::create_secure`]) every participant of the
+//! transport uses DDS Security with that enclave (`crate::security`).
 
 use super::{
     Durability, Publisher, Qos, Reliability, RequestId, RequestIdInner, ServiceClient,
     ServiceServer, Subscriber, Transport, TransportError, WriterId, check_name,
 };
+use crate::security::SecurityConfig;
 use crate::wire::RosMessage;
 use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
 use ros2_client::dds::rustdds::{
@@ -91,6 +94,7 @@ impl NetworkConfig {
 /// The ROS 2 [`Transport`]: one DDS participant + one node.
 pub struct Ros2Transport {
     net: NetworkConfig,
+    security: Option<SecurityConfig>,
     dp: DomainParticipant,
     // Dropped by hand in `Drop`, before the spinner thread is joined.
     node: std::mem::ManuallyDrop<Arc<Mutex<Node>>>,
@@ -122,7 +126,19 @@ impl Ros2Transport {
     /// ros2-client reads `ROS_DISTRO` and warns when it is unset; `robofly`'s `main` sets it
     /// once before any thread starts ([`set_ros_distro_before_threads`]).
     pub fn create(node_name: &str, net: NetworkConfig) -> Result<Self, TransportError> {
-        let dp = participant(net, node_name)?;
+        Self::create_secure(node_name, net, None)
+    }
+
+    /// [`Self::create`] with DDS Security when `security` is given: the enclave's files are
+    /// checked first ([`SecurityConfig::check`]), then the participant authenticates with its
+    /// identity and obeys the keystore's governance and permissions. An endpoint the
+    /// permissions do not allow fails to be created ([`TransportError::Create`]).
+    pub fn create_secure(
+        node_name: &str,
+        net: NetworkConfig,
+        security: Option<&SecurityConfig>,
+    ) -> Result<Self, TransportError> {
+        let dp = participant(net, node_name, security)?;
         let ctx = Context::from_domain_participant(dp)
             .map_err(|e| create_err("context", node_name, e))?;
         let name =
@@ -142,6 +158,7 @@ impl Ros2Transport {
             .map_err(|e| create_err("spinner thread", node_name, e))?;
         Ok(Ros2Transport {
             net,
+            security: security.cloned(),
             dp: ctx.domain_participant(),
             node: std::mem::ManuallyDrop::new(Arc::new(Mutex::new(node))),
             spinner: Some(handle),
@@ -165,10 +182,32 @@ impl Drop for Ros2Transport {
     }
 }
 
-fn participant(net: NetworkConfig, name: &str) -> Result<DomainParticipant, TransportError> {
+fn participant(
+    net: NetworkConfig,
+    name: &str,
+    security: Option<&SecurityConfig>,
+) -> Result<DomainParticipant, TransportError> {
     let mut builder = DomainParticipantBuilder::new(net.domain_id);
     if net.localhost_only {
         builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
+    }
+    if let Some(sec) = security {
+        sec.check().map_err(|e| TransportError::Create {
+            transport: "ros2",
+            what: "secure participant",
+            name: name.into(),
+            detail: e.to_string(),
+        })?;
+        #[cfg(feature = "security")]
+        {
+            // Keys written by `robofly keystore` are not encrypted: no password.
+            builder = builder.builtin_security(
+                ros2_client::dds::rustdds::DomainParticipantSecurityConfigFiles::with_ros_default_names(
+                    sec.enclave_dir(),
+                    String::new(),
+                ),
+            );
+        }
     }
     builder
         .build()
@@ -184,9 +223,13 @@ struct ClockWriter {
 }
 
 impl ClockWriter {
-    fn create(net: NetworkConfig, q: Qos) -> Result<Self, TransportError> {
+    fn create(
+        net: NetworkConfig,
+        security: Option<&SecurityConfig>,
+        q: Qos,
+    ) -> Result<Self, TransportError> {
         use crate::wire::RosMessage as _;
-        let dp = participant(net, "clock")?;
+        let dp = participant(net, "clock", security)?;
         let qos: QosPolicies = qos_profile(q).into();
         let topic = dp
             .create_topic(
@@ -570,7 +613,11 @@ impl Transport for Ros2Transport {
         &mut self,
         qos: Qos,
     ) -> Result<Box<dyn Publisher<crate::wire::Clock>>, TransportError> {
-        Ok(Box::new(ClockWriter::create(self.net, qos)?))
+        Ok(Box::new(ClockWriter::create(
+            self.net,
+            self.security.as_ref(),
+            qos,
+        )?))
     }
     fn subscriber_count(&self, topic: &str) -> usize {
         lock(&self.node).subscription_count(topic)

@@ -1,0 +1,292 @@
+//! The DDS Security 1.1 documents of a robofly keystore: one governance document for the
+//! domain and one permissions document per enclave, written from the rig's topic names
+//! ([`Topics`]) and the enclave's [`Role`].
+//!
+//! Names here are DDS topic names, as ROS 2 maps them: `rt/<topic>` for topics,
+//! `rq/<service>Request` and `rr/<service>Reply` for services, and the ROS 2 graph topic
+//! `ros_discovery_info`.
+
+use crate::topics::{CLOCK, Topics};
+
+/// What an enclave may do on the rig interface.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// The rig: publishes wrench, joint states, diagnostics and `/clock`, serves the rig
+    /// services, reads setpoints.
+    Rig,
+    /// The controller: publishes setpoints, calls the rig services, reads everything the
+    /// rig publishes.
+    Controller,
+    /// Read-only: reads what the rig publishes and the setpoints, publishes nothing on the
+    /// rig interface and calls no service.
+    Monitor,
+}
+
+impl Role {
+    /// The role of an enclave path by its last element (`…/rig`, `…/controller`, anything
+    /// else is a monitor).
+    pub fn of_enclave(enclave: &str) -> Role {
+        match enclave.rsplit('/').next() {
+            Some("rig") => Role::Rig,
+            Some("controller") => Role::Controller,
+            _ => Role::Monitor,
+        }
+    }
+}
+
+/// Topics every ROS 2 node uses (as the SROS2 default policy grants them).
+const NODE_TOPICS: [&str; 3] = ["ros_discovery_info", "rt/parameter_events", "rt/rosout"];
+
+fn rt(topic: &str) -> String {
+    format!("rt{topic}")
+}
+
+/// DDS topics of the rig's services (`rq/…Request`, `rr/…Reply`), as globs.
+fn service_globs(t: &Topics) -> (String, String) {
+    (
+        format!("rq{}/rig/*Request", t.namespace),
+        format!("rr{}/rig/*Reply", t.namespace),
+    )
+}
+
+/// The topics that carry motion and measurement: setpoints and wrench (and the wrench
+/// batches), encrypted by the governance document.
+pub fn protected_topics(t: &Topics) -> Vec<String> {
+    [
+        &t.joint_setpoints,
+        &t.actuator_setpoints,
+        &t.wrench,
+        &t.wrench_batch,
+    ]
+    .iter()
+    .map(|n| rt(n))
+    .collect()
+}
+
+/// What the rig publishes (DDS names).
+fn rig_outputs(t: &Topics) -> Vec<String> {
+    [&t.wrench, &t.wrench_batch, &t.joint_states, &t.diagnostics]
+        .iter()
+        .map(|n| rt(n))
+        .chain([rt(CLOCK)])
+        .collect()
+}
+
+/// What the controller publishes (DDS names).
+fn setpoints(t: &Topics) -> Vec<String> {
+    vec![rt(&t.joint_setpoints), rt(&t.actuator_setpoints)]
+}
+
+/// Topics the enclave of `role` may publish and subscribe (DDS names or globs).
+pub fn grants(role: Role, t: &Topics) -> (Vec<String>, Vec<String>) {
+    let (rq, rr) = service_globs(t);
+    let node: Vec<String> = NODE_TOPICS.iter().map(|s| s.to_string()).collect();
+    // Every node's spinner reads `/clock` (use_sim_time).
+    let clock = rt(CLOCK);
+    let (mut publish, mut subscribe) = match role {
+        Role::Rig => {
+            let mut p = rig_outputs(t);
+            p.push(rr);
+            let mut s = setpoints(t);
+            s.push(rq);
+            s.push(clock);
+            (p, s)
+        }
+        Role::Controller => {
+            let mut p = setpoints(t);
+            p.push(rq);
+            let mut s = rig_outputs(t);
+            s.push(rr);
+            (p, s)
+        }
+        Role::Monitor => {
+            let mut s = rig_outputs(t);
+            s.extend(setpoints(t));
+            (Vec::new(), s)
+        }
+    };
+    publish.extend(node.iter().cloned());
+    subscribe.extend(node);
+    (publish, subscribe)
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+fn topic_list(out: &mut String, indent: &str, topics: &[String]) {
+    out.push_str(&format!("{indent}<topics>\n"));
+    for t in topics {
+        out.push_str(&format!("{indent}  <topic>{}</topic>\n", escape(t)));
+    }
+    out.push_str(&format!("{indent}</topics>\n"));
+}
+
+fn topic_rule(out: &mut String, expression: &str, protection: &str) {
+    out.push_str(&format!(
+        "        <topic_rule>
+          <topic_expression>{}</topic_expression>
+          <enable_discovery_protection>true</enable_discovery_protection>
+          <enable_liveliness_protection>true</enable_liveliness_protection>
+          <enable_read_access_control>true</enable_read_access_control>
+          <enable_write_access_control>true</enable_write_access_control>
+          <metadata_protection_kind>{protection}</metadata_protection_kind>
+          <data_protection_kind>{protection}</data_protection_kind>
+        </topic_rule>
+",
+        escape(expression)
+    ));
+}
+
+/// The governance document (DDS Security 1.1, `omg_shared_ca_governance.xsd`): every domain
+/// id, no unauthenticated participants, join access control, encrypted discovery and
+/// liveliness; setpoints, wrench and the rig services encrypted (payload and submessages);
+/// every other topic access-controlled and in the clear.
+pub fn governance_xml(t: &Topics) -> String {
+    let mut out = String::from(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+     xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_governance.xsd">
+  <domain_access_rules>
+    <domain_rule>
+      <domains>
+        <id_range>
+          <min>0</min>
+          <max>232</max>
+        </id_range>
+      </domains>
+      <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
+      <enable_join_access_control>true</enable_join_access_control>
+      <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
+      <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
+      <rtps_protection_kind>NONE</rtps_protection_kind>
+      <topic_access_rules>
+"#,
+    );
+    let (rq, rr) = service_globs(t);
+    for topic in protected_topics(t).iter().chain([&rq, &rr]) {
+        topic_rule(&mut out, topic, "ENCRYPT");
+    }
+    topic_rule(&mut out, "*", "NONE");
+    out.push_str(
+        "      </topic_access_rules>
+    </domain_rule>
+  </domain_access_rules>
+</dds>
+",
+    );
+    out
+}
+
+/// The permissions document of one enclave (DDS Security 1.1,
+/// `omg_shared_ca_permissions.xsd`): one grant for the subject `CN=<enclave>`, valid from
+/// `not_before` to `not_after` (`YYYY-MM-DDTHH:MM:SS`, UTC), allowing what [`grants`] lists
+/// on every domain id, denying everything else.
+pub fn permissions_xml(
+    enclave: &str,
+    role: Role,
+    t: &Topics,
+    not_before: &str,
+    not_after: &str,
+) -> String {
+    let (publish, subscribe) = grants(role, t);
+    let mut out = format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+     xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-Security/20170901/omg_shared_ca_permissions.xsd">
+  <permissions>
+    <grant name="{enclave}">
+      <subject_name>{subject}</subject_name>
+      <validity>
+        <not_before>{not_before}</not_before>
+        <not_after>{not_after}</not_after>
+      </validity>
+      <allow_rule>
+        <domains>
+          <id_range>
+            <min>0</min>
+            <max>232</max>
+          </id_range>
+        </domains>
+"#,
+        enclave = escape(enclave),
+        subject = escape(&subject_name(enclave)),
+    );
+    if !publish.is_empty() {
+        out.push_str("        <publish>\n");
+        topic_list(&mut out, "          ", &publish);
+        out.push_str("        </publish>\n");
+    }
+    if !subscribe.is_empty() {
+        out.push_str("        <subscribe>\n");
+        topic_list(&mut out, "          ", &subscribe);
+        out.push_str("        </subscribe>\n");
+    }
+    out.push_str(
+        "      </allow_rule>
+      <default>DENY</default>
+    </grant>
+  </permissions>
+</dds>
+",
+    );
+    out
+}
+
+/// The X.509 subject of an enclave's identity, as SROS2 writes it: `CN=<enclave path>`.
+pub fn subject_name(enclave: &str) -> String {
+    format!("CN={enclave}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_the_controller_may_publish_setpoints() {
+        let t = Topics::default();
+        let sp = "rt/robofly/joint_setpoints".to_string();
+        assert!(grants(Role::Controller, &t).0.contains(&sp));
+        assert!(!grants(Role::Rig, &t).0.contains(&sp));
+        assert!(!grants(Role::Monitor, &t).0.contains(&sp));
+        assert!(
+            grants(Role::Monitor, &t)
+                .1
+                .contains(&"rt/robofly/wrench".to_string())
+        );
+        assert!(
+            grants(Role::Rig, &t)
+                .0
+                .contains(&"rt/robofly/wrench".to_string())
+        );
+        assert_eq!(Role::of_enclave("/robofly/rig"), Role::Rig);
+        assert_eq!(Role::of_enclave("/lab/controller"), Role::Controller);
+        assert_eq!(Role::of_enclave("/robofly/monitor"), Role::Monitor);
+    }
+
+    #[test]
+    fn governance_encrypts_setpoints_wrench_and_services_first() {
+        let g = governance_xml(&Topics::new("/rig2").unwrap());
+        let first_catch_all = g.find("<topic_expression>*</topic_expression>").unwrap();
+        for name in [
+            "rt/rig2/joint_setpoints",
+            "rt/rig2/wrench",
+            "rq/rig2/rig/*Request",
+        ] {
+            let at = g.find(&format!("<topic_expression>{name}</topic_expression>"));
+            assert!(at.is_some_and(|a| a < first_catch_all), "{name}");
+        }
+        assert!(g.contains("<allow_unauthenticated_participants>false"));
+        let p = permissions_xml(
+            "/robofly/monitor",
+            Role::Monitor,
+            &Topics::default(),
+            "2025-01-01T00:00:00",
+            "2035-01-01T00:00:00",
+        );
+        assert!(p.contains("<subject_name>CN=/robofly/monitor</subject_name>"));
+        assert!(!p.contains("<publish>\n          <topics>\n            <topic>rt/robofly/joint"));
+    }
+}
