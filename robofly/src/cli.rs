@@ -246,6 +246,10 @@ pub struct KeystoreCreateArgs {
     #[arg(long, default_value_t = 3650,
           value_parser = clap::value_parser!(u32).range(1..=36500))]
     pub days: u32,
+    /// Authentication and access control only: do not encrypt the setpoint and wrench
+    /// payloads (governance written once, with the keystore's CA).
+    #[arg(long)]
+    pub no_encryption: bool,
 }
 
 /// `robofly keystore check`.

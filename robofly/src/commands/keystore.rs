@@ -24,6 +24,7 @@ fn create(a: &KeystoreCreateArgs) -> anyhow::Result<()> {
     let opts = KeystoreOptions {
         days: a.days,
         topics,
+        encrypt: !a.no_encryption,
     };
     let c = keystore::create(&a.dir, &a.enclaves, &opts)?;
     let mut out = std::io::stdout().lock();

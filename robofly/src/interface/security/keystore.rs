@@ -39,6 +39,9 @@ pub struct KeystoreOptions {
     pub days: u32,
     /// The rig's topic names (its namespace) the documents are written for.
     pub topics: Topics,
+    /// Encrypt the payloads of setpoints and wrench (governance `data_protection_kind`
+    /// ENCRYPT); `false`: authentication and access control only.
+    pub encrypt: bool,
 }
 
 impl Default for KeystoreOptions {
@@ -46,6 +49,7 @@ impl Default for KeystoreOptions {
         KeystoreOptions {
             days: 3650,
             topics: Topics::default(),
+            encrypt: true,
         }
     }
 }
@@ -290,7 +294,7 @@ pub fn create(
     let gov_xml = encl.join("governance.xml");
     let gov_p7s = encl.join("governance.p7s");
     if created.new_ca || !gov_p7s.exists() {
-        let xml = policy::governance_xml(&opts.topics);
+        let xml = policy::governance_xml(&opts.topics, opts.encrypt);
         write(&gov_xml, xml.as_bytes(), false)?;
         write(
             &gov_p7s,

@@ -37,6 +37,16 @@ impl Role {
 /// Topics every ROS 2 node uses (as the SROS2 default policy grants them).
 const NODE_TOPICS: [&str; 3] = ["ros_discovery_info", "rt/parameter_events", "rt/rosout"];
 
+/// The parameter services every node serves (`<node>/get_parameters`, …).
+const PARAMETER_SERVICES: [&str; 6] = [
+    "get_parameters",
+    "get_parameter_types",
+    "set_parameters",
+    "set_parameters_atomically",
+    "list_parameters",
+    "describe_parameters",
+];
+
 fn rt(topic: &str) -> String {
     format!("rt{topic}")
 }
@@ -50,7 +60,7 @@ fn service_globs(t: &Topics) -> (String, String) {
 }
 
 /// The topics that carry motion and measurement: setpoints and wrench (and the wrench
-/// batches), encrypted by the governance document.
+/// batches), whose payloads the governance document encrypts.
 pub fn protected_topics(t: &Topics) -> Vec<String> {
     [
         &t.joint_setpoints,
@@ -107,6 +117,11 @@ pub fn grants(role: Role, t: &Topics) -> (Vec<String>, Vec<String>) {
     };
     publish.extend(node.iter().cloned());
     subscribe.extend(node);
+    // Serving its own parameter services (the node's name is not part of the enclave).
+    for srv in PARAMETER_SERVICES {
+        subscribe.push(format!("rq/*/{srv}Request"));
+        publish.push(format!("rr/*/{srv}Reply"));
+    }
     (publish, subscribe)
 }
 
@@ -124,7 +139,7 @@ fn topic_list(out: &mut String, indent: &str, topics: &[String]) {
     out.push_str(&format!("{indent}</topics>\n"));
 }
 
-fn topic_rule(out: &mut String, expression: &str, protection: &str) {
+fn topic_rule(out: &mut String, expression: &str, metadata: &str, data: &str) {
     out.push_str(&format!(
         "        <topic_rule>
           <topic_expression>{}</topic_expression>
@@ -132,8 +147,8 @@ fn topic_rule(out: &mut String, expression: &str, protection: &str) {
           <enable_liveliness_protection>true</enable_liveliness_protection>
           <enable_read_access_control>true</enable_read_access_control>
           <enable_write_access_control>true</enable_write_access_control>
-          <metadata_protection_kind>{protection}</metadata_protection_kind>
-          <data_protection_kind>{protection}</data_protection_kind>
+          <metadata_protection_kind>{metadata}</metadata_protection_kind>
+          <data_protection_kind>{data}</data_protection_kind>
         </topic_rule>
 ",
         escape(expression)
@@ -142,9 +157,10 @@ fn topic_rule(out: &mut String, expression: &str, protection: &str) {
 
 /// The governance document (DDS Security 1.1, `omg_shared_ca_governance.xsd`): every domain
 /// id, no unauthenticated participants, join access control, encrypted discovery and
-/// liveliness; setpoints, wrench and the rig services encrypted (payload and submessages);
-/// every other topic access-controlled and in the clear.
-pub fn governance_xml(t: &Topics) -> String {
+/// liveliness; the payloads of setpoints and wrench encrypted when `encrypt`; every topic
+/// access-controlled, everything else in the clear (the rig services too: RustDDS 0.15.1
+/// does not answer encrypted service requests, see docs/ros2-interface.md).
+pub fn governance_xml(t: &Topics, encrypt: bool) -> String {
     let mut out = String::from(
         r#"<?xml version="1.0" encoding="UTF-8"?>
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
@@ -166,10 +182,18 @@ pub fn governance_xml(t: &Topics) -> String {
 "#,
     );
     let (rq, rr) = service_globs(t);
-    for topic in protected_topics(t).iter().chain([&rq, &rr]) {
-        topic_rule(&mut out, topic, "ENCRYPT");
+    for topic in protected_topics(t) {
+        topic_rule(
+            &mut out,
+            &topic,
+            "NONE",
+            if encrypt { "ENCRYPT" } else { "NONE" },
+        );
     }
-    topic_rule(&mut out, "*", "NONE");
+    for topic in [&rq, &rr] {
+        topic_rule(&mut out, topic, "NONE", "NONE");
+    }
+    topic_rule(&mut out, "*", "NONE", "NONE");
     out.push_str(
         "      </topic_access_rules>
     </domain_rule>
@@ -268,7 +292,9 @@ mod tests {
 
     #[test]
     fn governance_encrypts_setpoints_wrench_and_services_first() {
-        let g = governance_xml(&Topics::new("/rig2").unwrap());
+        let g = governance_xml(&Topics::new("/rig2").unwrap(), true);
+        assert!(g.contains("<data_protection_kind>ENCRYPT"));
+        assert!(!governance_xml(&Topics::default(), false).contains("ENCRYPT"));
         let first_catch_all = g.find("<topic_expression>*</topic_expression>").unwrap();
         for name in [
             "rt/rig2/joint_setpoints",

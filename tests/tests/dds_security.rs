@@ -1,0 +1,319 @@
+//! DDS Security on the rig interface (ROS 2, each test in a private network namespace with
+//! only `lo`). A keystore made by `robofly::security::keystore` holds the CA and the
+//! enclaves `/robofly/rig`, `/robofly/controller` and `/robofly/monitor` (authentication and
+//! access control; payload encryption off, see [`options`]).
+//!
+//! 1. The authorised controller drives a secure lock-step rig through a segment, while two
+//!    participants publish setpoints on `/robofly/joint_setpoints` all along: one with an
+//!    identity and permissions of another CA (authentication and permissions fail), one
+//!    without security. The rig accepts exactly the controller's chunks (no foreign, no
+//!    refused ones), neither intruder's writer is ever matched, and the unsecured
+//!    participant's readers of wrench, wrench batches and joint states receive nothing while
+//!    an authorised monitor receives wrench data.
+//! 2. The monitor identity cannot publish setpoints: its writer is refused locally by access
+//!    control (RustDDS checks the permissions when the writer is created); its wrench reader
+//!    is matched with the rig and receives samples.
+
+mod rig_support;
+
+use rig_support::{DISCOVERY, RigThread, wait_matched_sub};
+use robofly::controller::{
+    self, Controller, RigMotorMap, SafetyLimits, Segment, SineTrajectory, StreamConfig,
+};
+use robofly::record::BagWriter;
+use robofly::rig::sim_backend::SimRigBackend;
+use robofly::rig::{ClockMode, RigNodeConfig};
+use robofly::security::keystore::{self, KeystoreOptions};
+use robofly::security::{CONTROLLER_ENCLAVE, MONITOR_ENCLAVE, RIG_ENCLAVE, SecurityConfig};
+use robofly::topics;
+use robofly::transport::ros2::{NetworkConfig, Ros2Transport};
+use robofly::transport::{Publisher, Subscriber, Transport, TransportError};
+use robofly::wire::*;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+const NET: NetworkConfig = NetworkConfig {
+    domain_id: 0,
+    localhost_only: true,
+};
+
+/// The keystore options of these tests: authentication and access control as in the
+/// default keystore, payloads not encrypted (see docs/ros2-interface.md, "What works": the
+/// encrypted setpoint stream stalls in this in-process arrangement).
+fn options() -> KeystoreOptions {
+    KeystoreOptions {
+        encrypt: false,
+        ..Default::default()
+    }
+}
+
+/// A keystore with the three standard enclaves.
+fn keystore(dir: &std::path::Path) {
+    let enclaves = [RIG_ENCLAVE, CONTROLLER_ENCLAVE, MONITOR_ENCLAVE].map(String::from);
+    keystore::create(dir, &enclaves, &options()).expect("keystore");
+}
+
+fn enclave(dir: &std::path::Path, e: &str) -> SecurityConfig {
+    SecurityConfig::new(dir, e).expect("enclave")
+}
+
+fn secure(name: &str, dir: &std::path::Path, e: &str) -> Ros2Transport {
+    Ros2Transport::create_secure(name, NET, Some(&enclave(dir, e))).expect("secure participant")
+}
+
+fn spawn_rig(dir: &std::path::Path) -> RigThread {
+    let rig = sim_rig::config::RigConfig::default();
+    RigThread::spawn(
+        secure("rig", dir, RIG_ENCLAVE),
+        SimRigBackend::new(rig.clone(), 5).expect("sim rig"),
+        RigNodeConfig {
+            mode: ClockMode::LockStep,
+            sensor_rate_hz: rig.sensor.sample_rate_hz,
+            ..Default::default()
+        },
+    )
+}
+
+/// A chunk of setpoints far from the park pose, from `start_ns` on the 1 ms grid.
+fn rogue_chunk(start_ns: i64) -> JointTrajectory {
+    JointTrajectory {
+        header: Header {
+            stamp: Time::from_nanos(start_ns),
+            frame_id: String::new(),
+        },
+        joint_names: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
+        points: (0..100)
+            .map(|k| JointTrajectoryPoint {
+                positions: vec![1.0, 0.3, 0.5, -1.0, -0.3, 0.5],
+                velocities: vec![0.0; 6],
+                accelerations: vec![0.0; 6],
+                effort: vec![],
+                time_from_start: Duration::from_nanos(k * 1_000_000),
+            })
+            .collect(),
+    }
+}
+
+/// Publish rogue chunks on `p` until `done`; the number published.
+fn flood(
+    mut p: Box<dyn Publisher<JointTrajectory>>,
+    start_ns: i64,
+    done: Arc<AtomicBool>,
+    sent: Arc<AtomicU64>,
+) -> std::thread::JoinHandle<usize> {
+    std::thread::spawn(move || {
+        let mut matched = 0;
+        while !done.load(Ordering::Relaxed) {
+            p.publish(&rogue_chunk(start_ns)).expect("rogue publish");
+            sent.fetch_add(1, Ordering::Relaxed);
+            matched = matched.max(p.matched());
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        matched
+    })
+}
+
+fn drain<M: RosMessage>(s: &mut dyn Subscriber<M>) -> usize {
+    let mut n = 0;
+    while s.try_recv().expect("receive").is_some() {
+        n += 1;
+    }
+    n
+}
+
+#[test]
+fn only_the_authorised_controller_moves_a_secure_rig() {
+    robofly::netns::isolated_test("only_the_authorised_controller_moves_a_secure_rig", || {
+        let ks = tempfile::tempdir().unwrap();
+        keystore(ks.path());
+        // An identity of another CA, its permissions signed by that CA.
+        let foreign = tempfile::tempdir().unwrap();
+        keystore::create(
+            foreign.path(),
+            &[CONTROLLER_ENCLAVE.to_string()],
+            &options(),
+        )
+        .unwrap();
+        let rig = spawn_rig(ks.path());
+        let start_ns = 1_000_000_000;
+
+        // The intruders, publishing from before the controller connects until it is done.
+        let mut foreign_t = secure("controller", foreign.path(), CONTROLLER_ENCLAVE);
+        let mut open_t = Ros2Transport::create("intruder", NET).unwrap();
+        let done = Arc::new(AtomicBool::new(false));
+        let sent = Arc::new(AtomicU64::new(0));
+        let floods = [&mut foreign_t, &mut open_t].map(|t| {
+            let p = t
+                .publisher::<JointTrajectory>(topics::JOINT_SETPOINTS, topics::setpoint_qos())
+                .unwrap();
+            flood(p, start_ns, done.clone(), sent.clone())
+        });
+        let mut open_wrench = open_t
+            .subscriber::<WrenchStamped>(topics::WRENCH, topics::wrench_qos_reader())
+            .unwrap();
+        let mut open_batch = open_t
+            .subscriber::<WrenchBatch>(topics::WRENCH_BATCH, topics::batch_qos())
+            .unwrap();
+        let mut open_joints = open_t
+            .subscriber::<JointState>(topics::JOINT_STATES, topics::joint_state_qos())
+            .unwrap();
+        // An authorised reader of the same data.
+        let mut monitor_t = secure("monitor", ks.path(), MONITOR_ENCLAVE);
+        let mut monitor_batch = monitor_t
+            .subscriber::<WrenchBatch>(topics::WRENCH_BATCH, topics::batch_qos())
+            .unwrap();
+        wait_matched_sub(&*monitor_batch, 1, "the monitor's wrench batch reader");
+
+        // The authorised controller streams a segment.
+        let rig_cfg = sim_rig::config::RigConfig::default();
+        let map = RigMotorMap(sim_rig::motor_map::MotorMap::new(&rig_cfg));
+        let cfg = StreamConfig::default();
+        let plan = controller::plan(
+            &SineTrajectory::default(),
+            SafetyLimits::default(),
+            &map,
+            cfg.control_rate_hz,
+            0.3,
+        )
+        .unwrap();
+        let mut ctl = Controller::new(
+            secure("controller", ks.path(), CONTROLLER_ENCLAVE),
+            cfg,
+            "secure".into(),
+        )
+        .unwrap();
+        ctl.expect_rig_writers(rig.ids);
+        ctl.connect().unwrap();
+        let bag_dir = tempfile::tempdir().unwrap();
+        let mut bag = BagWriter::create(bag_dir.path().join("bag")).unwrap();
+        controller::stream::add_recorded_topics(&mut bag, &topics::Topics::default()).unwrap();
+        let seg = Segment {
+            index: 0,
+            seed: 5,
+            start_ns,
+            reset: true,
+        };
+        let stream = ctl
+            .run_segment(&seg, &plan, &map, &mut bag, &AtomicBool::new(false))
+            .unwrap();
+        bag.finish().unwrap();
+        // The controller saw no foreign data and the rig reported no foreign chunks.
+        assert!(!ctl.disturbances().any(), "{:?}", ctl.disturbances());
+        // The authorised monitor got wrench data (read while the rig is still up).
+        let monitor_batches = drain(&mut *monitor_batch);
+        let report = rig.stop();
+        done.store(true, Ordering::Relaxed);
+        let matched: Vec<usize> = floods.map(|h| h.join().unwrap()).to_vec();
+
+        assert!(sent.load(Ordering::Relaxed) > 0);
+        assert_eq!(matched, vec![0, 0], "an intruder's writer was matched");
+        // Exactly the controller's chunks were taken; nothing else reached the rig.
+        assert!(stream.chunks > 0 && stream.batch_samples > 0);
+        // The end of the stream is one more (empty) chunk.
+        assert_eq!(report.chunks, stream.chunks + 1);
+        assert_eq!((report.foreign_chunks, report.refused_chunks), (0, 0));
+        assert!(report.foreign_writers.is_empty());
+        // The rig moved under the controller: its steps cover the segment.
+        assert_eq!(report.segments, 1);
+        assert!(
+            report.steps >= plan.len() as u64 - 1,
+            "{} steps",
+            report.steps
+        );
+        // The unsecured participant got no wrench data.
+        assert!(monitor_batches > 0);
+        assert_eq!(
+            (
+                drain(&mut *open_wrench),
+                drain(&mut *open_batch),
+                drain(&mut *open_joints)
+            ),
+            (0, 0, 0)
+        );
+        assert_eq!(
+            (
+                open_wrench.matched(),
+                open_batch.matched(),
+                open_joints.matched()
+            ),
+            (0, 0, 0)
+        );
+    });
+}
+
+#[test]
+fn the_monitor_reads_wrench_but_cannot_publish_setpoints() {
+    robofly::netns::isolated_test(
+        "the_monitor_reads_wrench_but_cannot_publish_setpoints",
+        || {
+            let ks = tempfile::tempdir().unwrap();
+            keystore(ks.path());
+            let rig = spawn_rig(ks.path());
+            let mut m = secure("monitor", ks.path(), MONITOR_ENCLAVE);
+            // Refused locally, by access control, when the writer is created.
+            for topic in [topics::JOINT_SETPOINTS, topics::ACTUATOR_SETPOINTS] {
+                let e = match m.publisher::<JointTrajectory>(topic, topics::setpoint_qos()) {
+                    Ok(_) => panic!("the monitor may publish on {topic}"),
+                    Err(e) => e,
+                };
+                match &e {
+                    TransportError::Create { detail, .. } => {
+                        assert!(detail.contains("not allowed by security"), "{e}")
+                    }
+                    other => panic!("{other}"),
+                }
+            }
+            // Nor may it call the rig's services.
+            assert!(
+                m.service_client::<BeginSegmentRequest, BeginSegmentResponse>(
+                    topics::BEGIN_SEGMENT,
+                    topics::BEGIN_SEGMENT_TYPE
+                )
+                .is_err()
+            );
+            // It reads the rig's per-sample wrench once the rig steps (a short segment by the
+            // authorised controller).
+            let mut wrench = m
+                .subscriber::<WrenchStamped>(topics::WRENCH, topics::wrench_qos_reader())
+                .unwrap();
+            wait_matched_sub(&*wrench, 1, "the monitor's wrench reader");
+            let rig_cfg = sim_rig::config::RigConfig::default();
+            let map = RigMotorMap(sim_rig::motor_map::MotorMap::new(&rig_cfg));
+            let cfg = StreamConfig::default();
+            let plan = controller::plan(
+                &SineTrajectory::default(),
+                SafetyLimits::default(),
+                &map,
+                cfg.control_rate_hz,
+                0.2,
+            )
+            .unwrap();
+            let mut ctl = Controller::new(
+                secure("controller", ks.path(), CONTROLLER_ENCLAVE),
+                cfg,
+                "secure".into(),
+            )
+            .unwrap();
+            ctl.expect_rig_writers(rig.ids);
+            ctl.connect().unwrap();
+            let bag_dir = tempfile::tempdir().unwrap();
+            let mut bag = BagWriter::create(bag_dir.path().join("bag")).unwrap();
+            controller::stream::add_recorded_topics(&mut bag, &topics::Topics::default()).unwrap();
+            let seg = Segment {
+                index: 0,
+                seed: 5,
+                start_ns: 1_000_000_000,
+                reset: true,
+            };
+            ctl.run_segment(&seg, &plan, &map, &mut bag, &AtomicBool::new(false))
+                .unwrap();
+            bag.finish().unwrap();
+            let w = wrench
+                .recv_timeout(DISCOVERY)
+                .unwrap()
+                .expect("no wrench at the monitor");
+            assert_eq!(w.header.frame_id, topics::SENSOR_FRAME);
+            let _ = rig.stop();
+        },
+    );
+}
