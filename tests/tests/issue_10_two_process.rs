@@ -110,6 +110,7 @@ fn in_process_sweep(sweep: &Path, out: &Path) {
         resume: None,
         shard: None,
         jobs: 1,
+        security: Default::default(),
     };
     robofly::commands::sweep::run(&args).expect("in-process sweep");
 }

@@ -55,6 +55,7 @@ fn child_main() -> bool {
         resume: opt(parts[2]),
         shard: None,
         jobs: 1,
+        security: Default::default(),
     };
     let code = match robofly::commands::sweep::run(&args) {
         Ok(()) => 0,

@@ -1054,6 +1054,8 @@ pub fn run_rig<T: Transport, B: RigBackend>(
 /// For ROS 2, `net` gives the domain and localhost-only mode and `security` the DDS Security
 /// enclave (if any). `ready` receives the rig's
 /// writer ids (wrench_batch, joint_states, diagnostics, wrench) once its endpoints exist.
+// One argument per independent input of a run; grouping them would only rename them.
+#[allow(clippy::too_many_arguments)]
 pub fn run_rig_sim(
     kind: crate::transport::TransportKind,
     net: crate::transport::ros2::NetworkConfig,
