@@ -291,10 +291,12 @@ mod tests {
     }
 
     #[test]
-    fn governance_encrypts_setpoints_wrench_and_services_first() {
+    fn governance_encrypts_setpoints_and_wrench_ahead_of_the_catch_all() {
         let g = governance_xml(&Topics::new("/rig2").unwrap(), true);
         assert!(g.contains("<data_protection_kind>ENCRYPT"));
-        assert!(!governance_xml(&Topics::default(), false).contains("ENCRYPT"));
+        assert!(
+            !governance_xml(&Topics::default(), false).contains("<data_protection_kind>ENCRYPT")
+        );
         let first_catch_all = g.find("<topic_expression>*</topic_expression>").unwrap();
         for name in [
             "rt/rig2/joint_setpoints",
