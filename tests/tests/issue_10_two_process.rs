@@ -111,6 +111,7 @@ fn in_process_sweep(sweep: &Path, out: &Path) {
         shard: None,
         jobs: 1,
         ros_args: None,
+        security: Default::default(),
     };
     robofly::commands::sweep::run(&args).expect("in-process sweep");
 }

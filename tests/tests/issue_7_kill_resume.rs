@@ -56,6 +56,7 @@ fn child_main() -> bool {
         shard: None,
         jobs: 1,
         ros_args: None,
+        security: Default::default(),
     };
     let code = match robofly::commands::sweep::run(&args) {
         Ok(()) => 0,

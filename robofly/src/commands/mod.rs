@@ -6,6 +6,7 @@ pub mod bag;
 mod common;
 pub use common::describe as describe_maneuver;
 pub mod fit;
+pub mod keystore;
 pub mod maneuver;
 pub mod predict;
 pub mod record;
@@ -29,5 +30,6 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Record(a) => record::run(&a),
         Command::Merge(a) => sweep::merge(&a),
         Command::Report(a) => report::run(&a),
+        Command::Keystore(a) => keystore::run(&a),
     }
 }

@@ -1150,11 +1150,15 @@ pub fn run_rig<T: Transport, B: RigBackend>(
 
 /// Run the simulated rig (`sim_rig` with `rig`, noise seed `seed`) as a node named
 /// `/robofly/rig` on the chosen transport until `stop` is set (or `cfg.max_time_s`).
-/// For ROS 2, `net` gives the domain and localhost-only mode. `ready` receives the rig's
-/// writer ids (wrench_batch, joint_state_batch, diagnostics, wrench) once its endpoints exist.
+/// For ROS 2, `net` gives the domain and localhost-only mode and `security` the DDS Security
+/// enclave (if any). `ready` receives the rig's writer ids (wrench_batch, joint_state_batch,
+/// diagnostics, wrench) once its endpoints exist.
+// One argument per independent input of a run; grouping them would only rename them.
+#[allow(clippy::too_many_arguments)]
 pub fn run_rig_sim(
     kind: crate::transport::TransportKind,
     net: crate::transport::ros2::NetworkConfig,
+    security: Option<&crate::security::SecurityConfig>,
     cfg: &RigNodeConfig,
     rig: sim_rig::config::RigConfig,
     seed: u64,
@@ -1177,10 +1181,11 @@ pub fn run_rig_sim(
     }
     match kind {
         crate::transport::TransportKind::Ros2 => go(
-            crate::transport::ros2::Ros2Transport::create_node(
+            crate::transport::ros2::Ros2Transport::create_in(
                 &cfg.topics.namespace,
                 &cfg.node_name,
                 net,
+                security,
             )?,
             &mut backend,
             cfg,

@@ -343,6 +343,17 @@ pub struct SweepRun {
     on_condition: Option<OnCondition>,
     /// The slice of the conditions this folder runs (`--shard`); `None`: all.
     shard: Option<Shard>,
+    /// DDS Security of the controller and of the built-in rig; `None`: off.
+    security: Option<SweepSecurity>,
+}
+
+/// DDS Security of a sweep's participants (ROS 2).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SweepSecurity {
+    /// The controller's enclave.
+    pub controller: crate::security::SecurityConfig,
+    /// The built-in rig's enclave (unused with an external rig).
+    pub rig: crate::security::SecurityConfig,
 }
 
 /// What [`SweepRun::on_condition`] installs.
@@ -397,6 +408,7 @@ impl SweepRun {
             external_rig: false,
             controller_node: "controller".into(),
             use_sim_time: None,
+            security: None,
             topics: crate::topics::Topics::default(),
             done_before: Vec::new(),
             on_condition: None,
@@ -431,6 +443,7 @@ impl SweepRun {
             external_rig: false,
             controller_node: "controller".into(),
             use_sim_time: None,
+            security: None,
             topics: crate::topics::Topics::default(),
             done_before,
             on_condition: None,
@@ -577,6 +590,11 @@ impl SweepRun {
         Ok(())
     }
 
+    /// Run the controller (and the built-in rig) with DDS Security.
+    pub fn use_security(&mut self, security: SweepSecurity) {
+        self.security = Some(security);
+    }
+
     /// Call `f` for every completed condition instead of printing a line on stderr.
     pub fn on_condition(&mut self, f: impl FnMut(&ConditionDone) + 'static) {
         self.on_condition = Some(Box::new(f));
@@ -612,10 +630,11 @@ impl SweepRun {
             ..StreamConfig::default()
         };
         let result = match kind {
-            TransportKind::Ros2 => crate::transport::ros2::Ros2Transport::create_node(
+            TransportKind::Ros2 => crate::transport::ros2::Ros2Transport::create_in(
                 &self.topics.namespace,
                 &self.controller_node,
                 net,
+                self.security.as_ref().map(|s| &s.controller),
             )
             .map_err(StreamError::from)
             .and_then(|t| Controller::new(t, scfg, session))
@@ -665,10 +684,20 @@ impl SweepRun {
             let (rig_stop, node_cfg, rig_cfg) =
                 (rig_stop.clone(), node_cfg.clone(), plan.rig.clone());
             let seed = plan.cfg.seed;
+            let security = self.security.as_ref().map(|s| s.rig.clone());
             match std::thread::Builder::new()
                 .name("rig".into())
                 .spawn(move || {
-                    crate::rig::run_rig_sim(kind, net, &node_cfg, rig_cfg, seed, rig_stop, Some(tx))
+                    crate::rig::run_rig_sim(
+                        kind,
+                        net,
+                        security.as_ref(),
+                        &node_cfg,
+                        rig_cfg,
+                        seed,
+                        rig_stop,
+                        Some(tx),
+                    )
                 }) {
                 Ok(h) => rig_thread = Some(h),
                 Err(e) => {
