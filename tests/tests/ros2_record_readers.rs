@@ -121,14 +121,15 @@ fn ros2_recording_is_read_by_rosbags_and_mcap() {
         .unwrap();
     }
     bag.write(
-        topics::JOINT_STATES,
+        topics::JOINT_STATE_BATCH,
         t0 as u64,
-        &JointState {
+        &JointStateBatch {
             header: header(t0),
+            sample_period_ns: 1_000_000,
+            first_index: 0,
             name: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
-            position: vec![0.0; 6],
-            velocity: vec![0.0; 6],
-            effort: vec![],
+            position: (0..12).map(f64::from).collect(),
+            velocity: vec![0.0; 12],
         },
     )
     .unwrap();
@@ -178,7 +179,7 @@ fn ros2_recording_is_read_by_rosbags_and_mcap() {
     assert_eq!(rb["counts"]["/robofly/wrench_batch"], 20);
     assert_eq!(rb["counts"]["/robofly/joint_setpoints"], 10);
     assert_eq!(rb["counts"]["/robofly/actuator_setpoints"], 10);
-    assert_eq!(rb["counts"]["/robofly/joint_states"], 1);
+    assert_eq!(rb["counts"]["/robofly/joint_state_batch"], 1);
     assert_eq!(rb["counts"]["/diagnostics"], 1);
     assert_eq!(rb["counts"]["/clock"], 1);
     assert_eq!(
