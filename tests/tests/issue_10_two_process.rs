@@ -413,3 +413,80 @@ fn ros_args_that_contradict_the_clock_or_are_unknown_are_errors() {
     ]);
     assert!(e.contains("\"--log-level\""), "{e}");
 }
+
+/// Wait until a spawned role prints `line` on stderr; keeps draining it afterwards.
+fn wait_for_stderr(child: &mut Child, line: &str) {
+    use std::io::BufRead as _;
+    let err = child.stderr.take().expect("stderr");
+    let mut lines = std::io::BufReader::new(err).lines();
+    for l in lines.by_ref() {
+        let l = l.expect("read stderr");
+        if l.contains(line) {
+            std::thread::spawn(move || for _ in lines {});
+            return;
+        }
+    }
+    panic!("the process ended before printing {line:?}");
+}
+
+#[test]
+fn a_bag_recorded_beside_the_sweep_is_reported_from_the_schedule() {
+    // A bag recorded by another recorder (`robofly record`, as `ros2 bag record` would) has
+    // neither the sweep's condition records nor its attachments: `robofly report --sweep`
+    // takes each window from the definition's timeline (where a lock-step rig runs it) and
+    // reproduces the sweep's own results.csv.
+    const TEST: &str = "a_bag_recorded_beside_the_sweep_is_reported_from_the_schedule";
+    if isolate(TEST) {
+        return;
+    }
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let sweep = sweep_file(tmp.path(), "beside", "\"mz\"");
+    let rig = spawn_rig(TEST, "/robofly");
+    let bag = tmp.path().join("recorded");
+    let mut recorder = spawn_role(TEST, &["record", "--out", &bag.display().to_string()]);
+    wait_for_stderr(&mut recorder, "robofly record: recording");
+    let ext = tmp.path().join("ext");
+    let s = spawn_role(
+        TEST,
+        &[
+            "sweep",
+            &sweep.display().to_string(),
+            "--external-rig",
+            "-q",
+            "--out",
+            &ext.display().to_string(),
+        ],
+    );
+    finish(s, "external sweep");
+    let killed = Command::new("kill")
+        .args(["-TERM", &recorder.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(killed.success());
+    let o = recorder.wait_with_output().expect("wait recorder");
+    assert!(o.status.success(), "recorder exited with {}", o.status);
+    stop_rig(rig);
+
+    let reader = robofly::record::BagReader::open(&bag).expect("bag");
+    assert!(
+        reader.metadata().expect("metadata").is_empty(),
+        "the other recorder writes no condition records"
+    );
+    let out = tmp.path().join("report");
+    // Without the definition the error says what to give.
+    let e = robofly::commands::report::run(&robofly::cli::ReportArgs {
+        dir: bag.clone(),
+        out: Some(out.clone()),
+        sweep: None,
+    })
+    .expect_err("no definition");
+    assert!(format!("{e:#}").contains("--sweep"), "{e:#}");
+    robofly::commands::report::run(&robofly::cli::ReportArgs {
+        dir: bag,
+        out: Some(out.clone()),
+        sweep: Some(sweep),
+    })
+    .expect("report from the schedule");
+    assert_eq!(results(&out), results(&ext));
+    assert!(out.join("report.html").is_file());
+}
