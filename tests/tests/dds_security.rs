@@ -39,7 +39,8 @@ const NET: NetworkConfig = NetworkConfig {
 
 /// The keystore options of these tests: authentication and access control as in the
 /// default keystore, payloads not encrypted (see docs/ros2-interface.md, "What works": the
-/// encrypted setpoint stream stalls in this in-process arrangement).
+/// encrypted setpoint stream stalls in this in-process arrangement); payload encryption is
+/// tested between processes, on the wire, by tests/tests/dds_security_wire.rs.
 fn options() -> KeystoreOptions {
     KeystoreOptions {
         encrypt: false,

@@ -317,7 +317,7 @@ impl Capture {
                     }
                 }
                 // A datagram on lo passes twice, outgoing and incoming: count it once.
-                if from.sll_pkttype == libc::PACKET_OUTGOING as u8 {
+                if from.sll_pkttype == libc::PACKET_OUTGOING {
                     continue;
                 }
                 if let Some(payload) = udp_payload(&buf[..n as usize]) {
