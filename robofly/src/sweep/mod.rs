@@ -925,14 +925,7 @@ pub fn report_recorded(
             to_ns: rec.window_ns.1,
         })
         .collect();
-    let tracking = analysis::tracking::track_windows(
-        &bag_dir,
-        &topics.joint_setpoints,
-        &joint_topic,
-        &windows,
-        (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64,
-        &rig_model::WingMomentum::new(&plan.rig)?,
-    )?;
+    let momentum = rig_model::WingMomentum::new(&plan.rig)?;
     // One pass over the recording: each window's statistics, its phase-binned trace and, for
     // the built-in rig, its truth terms by replay, as soon as the window is complete.
     let model = static_model(plan)?;
@@ -948,38 +941,76 @@ pub fn report_recorded(
         .collect();
     let n = recorded.len();
     let mut stats: Vec<Option<WindowStats>> = vec![None; n];
-    let mut replays: Vec<Option<decompose::Replayed>> = Vec::new();
-    replays.resize_with(n, || None);
+
     let mut binned: Vec<Option<Result<crate::report::Binned, crate::report::TraceError>>> =
         Vec::new();
     binned.resize_with(n, || None);
-    let streamed = analysis::stream::stream_windows(
-        &bag_dir,
-        &topics.wrench_batch,
-        model.is_some().then_some(joint_topic.as_str()),
-        &spans,
-        |k, data| {
-            let (i, rec) = &recorded[k];
-            stats[k] = Some(window_stats(plan, *i, rec, data, model.as_ref())?);
-            if notes.built_in_rig {
-                replays[k] = Some(decompose::replay(plan, *i, rec, data.samples)?);
-            }
-            let w = crate::report::TraceWindow {
-                condition: &plan.conditions[*i].name,
-                samples: data.samples,
-                window_ns: rec.window_ns,
-                wingbeats: kept,
-                joints: data.joints,
-            };
-            binned[k] = Some(crate::report::traces::bin(
-                &w,
-                crate::report::BINS,
-                model.as_ref(),
-                &frame,
-            ));
-            Ok(())
-        },
-    )?;
+    // The tracking pass (setpoints and joint states) and the window pass read the recording
+    // side by side, and the built-in rig's replays run beside the window pass on the windows
+    // it hands over (a short queue bounds the samples in flight); none depends on another's
+    // timing, and each result lands at its window's index.
+    let (replay_tx, replay_rx) = std::sync::mpsc::sync_channel::<(usize, Vec<analysis::Sample>)>(2);
+    let recorded_ref = &recorded;
+    let (tracking, streamed, replays) = std::thread::scope(|scope| {
+        let replayer = scope.spawn(
+            move || -> anyhow::Result<Vec<Option<decompose::Replayed>>> {
+                let mut out: Vec<Option<decompose::Replayed>> = Vec::new();
+                out.resize_with(n, || None);
+                for (k, samples) in replay_rx {
+                    let (i, rec) = &recorded_ref[k];
+                    out[k] = Some(decompose::replay(plan, *i, rec, &samples)?);
+                }
+                Ok(out)
+            },
+        );
+        let tracking = scope.spawn(|| {
+            analysis::tracking::track_windows(
+                &bag_dir,
+                &topics.joint_setpoints,
+                &joint_topic,
+                &windows,
+                (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64,
+                &momentum,
+            )
+        });
+        let streamed = analysis::stream::stream_windows(
+            &bag_dir,
+            &topics.wrench_batch,
+            model.is_some().then_some(joint_topic.as_str()),
+            &spans,
+            |k, data| {
+                let (i, rec) = &recorded[k];
+                stats[k] = Some(window_stats(plan, *i, rec, data, model.as_ref())?);
+                if notes.built_in_rig {
+                    // A closed queue means the replayer stopped on an error, reported below.
+                    let _ = replay_tx.send((k, data.samples.to_vec()));
+                }
+                let w = crate::report::TraceWindow {
+                    condition: &plan.conditions[*i].name,
+                    samples: data.samples,
+                    window_ns: rec.window_ns,
+                    wingbeats: kept,
+                    joints: data.joints,
+                };
+                binned[k] = Some(crate::report::traces::bin(
+                    &w,
+                    crate::report::BINS,
+                    model.as_ref(),
+                    &frame,
+                ));
+                Ok(())
+            },
+        );
+        drop(replay_tx);
+        let tracking = tracking
+            .join()
+            .map_err(|_| anyhow::anyhow!("the tracking analysis panicked"))?;
+        let replays = replayer
+            .join()
+            .map_err(|_| anyhow::anyhow!("the truth-term replay panicked"))?;
+        let streamed = streamed?;
+        anyhow::Ok((tracking?, streamed, replays?))
+    })?;
     let n_samples = streamed.samples;
     let stats: Vec<WindowStats> = stats.into_iter().flatten().collect();
     let binned: Vec<_> = binned.into_iter().flatten().collect();
