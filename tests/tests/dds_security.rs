@@ -16,7 +16,7 @@
 
 mod rig_support;
 
-use rig_support::{DISCOVERY, RigThread, wait_matched_sub};
+use rig_support::{RigThread, wait_matched_sub};
 use robofly::controller::{
     self, Controller, RigMotorMap, SafetyLimits, Segment, SineTrajectory, StreamConfig,
 };
@@ -188,20 +188,35 @@ fn only_the_authorised_controller_moves_a_secure_rig() {
         let bag_dir = tempfile::tempdir().unwrap();
         let mut bag = BagWriter::create(bag_dir.path().join("bag")).unwrap();
         controller::stream::add_recorded_topics(&mut bag, &topics::Topics::default()).unwrap();
-        let seg = Segment {
-            index: 0,
-            seed: 5,
-            start_ns,
-            reset: true,
-        };
-        let stream = ctl
-            .run_segment(&seg, &plan, &map, &mut bag, &AtomicBool::new(false))
-            .unwrap();
+        // The monitor's reader matching the rig's writer (reader side, above) does not mean
+        // the rig's writer has matched it yet: with security the two sides finish the
+        // handshake at different times. Its data arriving is the proof, so the controller
+        // streams segments (each its own, deterministic) until the monitor has some — at
+        // most a few.
+        let (mut chunks, mut samples, mut segments, mut monitor_batches) = (0, 0, 0u32, 0);
+        while monitor_batches == 0 {
+            assert!(
+                segments < 5,
+                "the monitor got no wrench batch in {segments} segments"
+            );
+            let seg = Segment {
+                index: segments,
+                seed: 5,
+                start_ns: start_ns + i64::from(segments) * 1_000_000_000,
+                reset: true,
+            };
+            let stream = ctl
+                .run_segment(&seg, &plan, &map, &mut bag, &AtomicBool::new(false))
+                .unwrap();
+            chunks += stream.chunks;
+            samples += stream.batch_samples;
+            segments += 1;
+            // The authorised monitor's wrench data (read while the rig is still up).
+            monitor_batches += drain(&mut *monitor_batch);
+        }
         bag.finish().unwrap();
         // The controller saw no foreign data and the rig reported no foreign chunks.
         assert!(!ctl.disturbances().any(), "{:?}", ctl.disturbances());
-        // The authorised monitor got wrench data (read while the rig is still up).
-        let monitor_batches = drain(&mut *monitor_batch);
         let report = rig.stop();
         done.store(true, Ordering::Relaxed);
         let matched: Vec<usize> = floods.map(|h| h.join().unwrap()).to_vec();
@@ -209,20 +224,19 @@ fn only_the_authorised_controller_moves_a_secure_rig() {
         assert!(sent.load(Ordering::Relaxed) > 0);
         assert_eq!(matched, vec![0, 0], "an intruder's writer was matched");
         // Exactly the controller's chunks were taken; nothing else reached the rig.
-        assert!(stream.chunks > 0 && stream.batch_samples > 0);
-        // The end of the stream is one more (empty) chunk.
-        assert_eq!(report.chunks, stream.chunks + 1);
+        assert!(chunks > 0 && samples > 0);
+        // The end of each segment's stream is one more (empty) chunk.
+        assert_eq!(report.chunks, chunks + u64::from(segments));
         assert_eq!((report.foreign_chunks, report.refused_chunks), (0, 0));
         assert!(report.foreign_writers.is_empty());
-        // The rig moved under the controller: its steps cover the segment.
-        assert_eq!(report.segments, 1);
+        // The rig moved under the controller: its steps cover the segments.
+        assert_eq!(report.segments, u64::from(segments));
         assert!(
-            report.steps >= plan.len() as u64 - 1,
+            report.steps >= u64::from(segments) * (plan.len() as u64 - 1),
             "{} steps",
             report.steps
         );
         // The unsecured participant got no wrench data.
-        assert!(monitor_batches > 0);
         assert_eq!(
             (
                 drain(&mut *open_wrench),
@@ -300,19 +314,27 @@ fn the_monitor_reads_wrench_but_cannot_publish_setpoints() {
             let bag_dir = tempfile::tempdir().unwrap();
             let mut bag = BagWriter::create(bag_dir.path().join("bag")).unwrap();
             controller::stream::add_recorded_topics(&mut bag, &topics::Topics::default()).unwrap();
-            let seg = Segment {
-                index: 0,
-                seed: 5,
-                start_ns: 1_000_000_000,
-                reset: true,
-            };
-            ctl.run_segment(&seg, &plan, &map, &mut bag, &AtomicBool::new(false))
-                .unwrap();
+            // As in the test above: segments until the rig's writer has matched the monitor
+            // too and its samples arrive (at most a few).
+            let mut w = None;
+            for k in 0..5u32 {
+                let seg = Segment {
+                    index: k,
+                    seed: 5,
+                    start_ns: 1_000_000_000 * (1 + i64::from(k)),
+                    reset: true,
+                };
+                ctl.run_segment(&seg, &plan, &map, &mut bag, &AtomicBool::new(false))
+                    .unwrap();
+                w = wrench
+                    .recv_timeout(std::time::Duration::from_secs(1))
+                    .unwrap();
+                if w.is_some() {
+                    break;
+                }
+            }
             bag.finish().unwrap();
-            let w = wrench
-                .recv_timeout(DISCOVERY)
-                .unwrap()
-                .expect("no wrench at the monitor");
+            let w = w.expect("no wrench at the monitor in 5 segments");
             assert_eq!(w.header.frame_id, topics::SENSOR_FRAME);
             let _ = rig.stop();
         },
