@@ -53,6 +53,11 @@ pub fn run(args: &RigArgs) -> anyhow::Result<()> {
             ClockMode::RealTime
         },
         publish_clock: args.lock_step || args.clock,
+        batch: if args.lock_step {
+            crate::rig::node::LOCK_STEP_BATCH
+        } else {
+            RigNodeConfig::default().batch
+        },
         sensor_rate_hz: rig.sensor.sample_rate_hz,
         max_time_s: args.max_time_s,
         static_transforms: topics

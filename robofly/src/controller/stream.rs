@@ -10,6 +10,10 @@ use std::collections::BTreeSet;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration as StdDuration, Instant};
 
+/// Points per chunk of a sweep (100 ms at 1 kHz): a lock-step rig is clocked by the data path,
+/// where the cost is per message; with the default look-ahead two chunks are in flight.
+pub const LOCK_STEP_CHUNK: usize = 100;
+
 /// Streaming parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StreamConfig {

@@ -59,7 +59,9 @@ pub struct RigNodeConfig {
     pub publish_clock: bool,
     /// Rig time between two `/clock` messages (s); default 0.01.
     pub clock_period_s: f64,
-    /// Samples per `WrenchBatch`; default 10.
+    /// Samples per `WrenchBatch` and `JointStateBatch`; default 10 (10 ms at 1 kHz: the
+    /// latency a live consumer sees). A lock-step rig is clocked by its data path, where the
+    /// cost is per message, not per sample: it uses [`LOCK_STEP_BATCH`].
     pub batch: usize,
     /// Duration of the smooth stop after an underrun, end of stream (real time) or park (s);
     /// default 1.0.
@@ -203,6 +205,15 @@ impl Motion {
     }
 }
 
+/// Samples per batch of a lock-step rig (the sweep's built-in rig, `robofly rig --lock-step`):
+/// 100 ms at 1 kHz. Nothing waits on the batch latency in lock-step; a tenth of the messages
+/// roughly halves a sweep's wall time (docs/benchmarks.md).
+pub const LOCK_STEP_BATCH: usize = 100;
+
+/// Rig time between two `/joint_states` messages (the newest state, for viewers) (ns): 100 Hz,
+/// independent of the batch size.
+const JOINT_STATES_PERIOD_NS: i64 = 10_000_000;
+
 /// Batches between two checks for a reader of the per-sample wrench topic (at the default
 /// 10 samples per batch and 1 kHz: every 0.1 s of rig time).
 const LIVE_PROBE_BATCHES: u32 = 10;
@@ -309,6 +320,8 @@ pub struct RigNode<'b, B: RigBackend> {
     outbox: Vec<Outgoing>,
     now_ns: i64,
     next_diag_ns: i64,
+    /// Rig time of the next `/joint_states` message.
+    next_joint_states_ns: i64,
     next_clock_ns: i64,
     session: Option<Session>,
     health: Health,
@@ -396,6 +409,7 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
             outbox: Vec::new(),
             now_ns: t0,
             next_diag_ns: t0,
+            next_joint_states_ns: t0,
             next_clock_ns: t0,
             session: None,
             health: Health::default(),
@@ -698,6 +712,7 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
             self.now_ns = start - self.dt_ns;
             self.next_diag_ns = start;
             self.next_clock_ns = start;
+            self.next_joint_states_ns = start;
         } else if !matches!(self.motion, Motion::Stopping { .. }) {
             self.motion = Motion::Idle;
         }
@@ -917,6 +932,20 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
         if self.batch.force.len() >= self.cfg.batch {
             self.flush_batch_quiet();
         }
+        if self.now_ns >= self.next_joint_states_ns {
+            // The newest state for viewers, after the batch that holds it (if it was sent).
+            self.next_joint_states_ns = self.now_ns + JOINT_STATES_PERIOD_NS;
+            self.outbox.push(Outgoing::Joints(JointState {
+                header: Header {
+                    stamp,
+                    frame_id: String::new(),
+                },
+                name: self.joint_batch.name.clone(),
+                position: s.position.to_vec(),
+                velocity: s.velocity.to_vec(),
+                effort: vec![],
+            }));
+        }
         if self.now_ns >= self.next_diag_ns {
             self.next_diag_ns = self.now_ns + (self.cfg.diagnostics_period_s * 1e9) as i64;
             let d = self.diagnostics();
@@ -939,26 +968,7 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
                 flags: std::mem::take(&mut self.batch.flags),
             };
             self.outbox.push(Outgoing::Batch(b));
-            // The joint states of the same steps, and the newest one for viewers.
-            let n = self.joint_batch.name.len();
-            let (p, v) = (
-                &self.joint_batch.position[self.joint_batch.position.len() - n..],
-                &self.joint_batch.velocity[self.joint_batch.velocity.len() - n..],
-            );
-            let last_stamp = Time::from_nanos(
-                self.joint_batch.header.stamp.as_nanos()
-                    + (self.joint_batch.len() as i64 - 1) * self.dt_ns,
-            );
-            let newest = JointState {
-                header: Header {
-                    stamp: last_stamp,
-                    frame_id: String::new(),
-                },
-                name: self.joint_batch.name.clone(),
-                position: p.to_vec(),
-                velocity: v.to_vec(),
-                effort: vec![],
-            };
+            // The joint states of the same steps.
             let cap = 6 * self.cfg.batch;
             let jb = JointStateBatch {
                 header: self.joint_batch.header.clone(),
@@ -975,7 +985,6 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
                 ),
             };
             self.outbox.push(Outgoing::JointBatch(jb));
-            self.outbox.push(Outgoing::Joints(newest));
             self.batches_since_probe += 1;
             if self.batches_since_probe >= LIVE_PROBE_BATCHES {
                 self.batches_since_probe = 0;

@@ -627,6 +627,7 @@ impl SweepRun {
             control_rate_hz: self.plan.cfg.control_rate_hz,
             topics: self.topics.clone(),
             use_sim_time: self.use_sim_time,
+            chunk: crate::controller::stream::LOCK_STEP_CHUNK,
             ..StreamConfig::default()
         };
         let result = match kind {
@@ -663,6 +664,7 @@ impl SweepRun {
         let plan = &self.plan;
         let node_cfg = RigNodeConfig {
             mode: ClockMode::LockStep,
+            batch: crate::rig::node::LOCK_STEP_BATCH,
             sensor_rate_hz: plan.rig.sensor.sample_rate_hz,
             authorized_writer: Some(ctl.setpoint_writer()),
             static_transforms: crate::interface::frames::Frames::new(crate::topics::NAMESPACE)
