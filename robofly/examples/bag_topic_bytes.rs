@@ -8,7 +8,9 @@ use robofly::record::BagReader;
 use std::collections::BTreeMap;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let dir = std::env::args().nth(1).ok_or("usage: bag_topic_bytes BAG_DIR")?;
+    let dir = std::env::args()
+        .nth(1)
+        .ok_or("usage: bag_topic_bytes BAG_DIR")?;
     let bag = BagReader::open(&dir)?;
     // topic → (messages, raw bytes, compressed bytes, pending piece)
     let mut per: BTreeMap<String, (u64, u64, u64, Vec<u8>)> = BTreeMap::new();
@@ -36,6 +38,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         zst += c;
         println!("| {topic} | {n} | {r} | {c} | {:.3} |", c as f64 / r as f64);
     }
-    println!("| total | | {raw} | {zst} | {:.3} |", zst as f64 / raw as f64);
+    println!(
+        "| total | | {raw} | {zst} | {:.3} |",
+        zst as f64 / raw as f64
+    );
     Ok(())
 }

@@ -22,7 +22,7 @@ use serde::Serialize;
 use thiserror::Error;
 
 use super::ConditionResult;
-use crate::interface::joint::{JOINTS, JointSetpoint, interpolate, trajectory_points};
+use crate::interface::joint::{JOINTS, JointSetpoint, Knot, interpolate, trajectory_points};
 use crate::record::{BagMessage, RecordError};
 use crate::wire::{JOINT_NAMES, JointState, JointStateBatch, JointTrajectory, RosMessage};
 
@@ -42,7 +42,7 @@ pub struct JointSample {
 pub struct RecordedJoints {
     /// The setpoint points sent (absolute rig time, ns); a later point at the same time
     /// replaces an earlier one, as in the rig's buffer.
-    pub setpoints: Vec<(i64, JointSetpoint)>,
+    pub setpoints: Vec<Knot>,
     /// The joint states published.
     pub states: Vec<JointSample>,
 }
@@ -254,16 +254,16 @@ pub fn track_windows(
 }
 
 /// The commanded setpoint at `t_ns` from time-ordered `points`, as the rig's look-ahead
-/// buffer computes it: the point at `t_ns` itself, else linear between the bracketing
+/// buffer computes it: the point at `t_ns` itself, else on the spline between the bracketing
 /// points, else (before the first point) the first point; `None` after the last point.
-pub fn commanded_at(points: &[(i64, JointSetpoint)], t_ns: i64) -> Option<JointSetpoint> {
+pub fn commanded_at(points: &[Knot], t_ns: i64) -> Option<JointSetpoint> {
     let i = points.partition_point(|p| p.0 < t_ns);
-    let (k1, p1) = points.get(i)?;
+    let (k1, p1, s1) = points.get(i)?;
     if *k1 == t_ns || i == 0 {
         return Some(*p1);
     }
-    let (k0, p0) = &points[i - 1];
-    Some(interpolate((*k0, p0), (*k1, p1), t_ns))
+    let (k0, p0, s0) = &points[i - 1];
+    Some(interpolate((*s0).min(*s1), (*k0, p0), (*k1, p1), t_ns))
 }
 
 /// Errors of the tracking analysis.
@@ -537,6 +537,7 @@ pub fn render_markdown(results: &[ConditionResult]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::interface::joint::Spline;
     use crate::wire::{Duration, Header, JointTrajectoryPoint, Time};
 
     fn sp(position: [f64; JOINTS]) -> JointSetpoint {
@@ -557,7 +558,13 @@ mod tests {
         let offsets = [0.125, -0.0625, 0.25, 0.0, 0.03125, -0.5];
         let rec = RecordedJoints {
             setpoints: (0..1000)
-                .map(|k| (k * 1_000_000, sp([k as f64 / 256.0; JOINTS])))
+                .map(|k| {
+                    (
+                        k * 1_000_000,
+                        sp([k as f64 / 256.0; JOINTS]),
+                        Spline::Linear,
+                    )
+                })
                 .collect(),
             states: (0..1000)
                 .map(|k| JointSample {
@@ -611,7 +618,7 @@ mod tests {
             setpoints: (0..=100)
                 .map(|k| {
                     let t = k * 10_000_000;
-                    (t, sp([line(t); JOINTS]))
+                    (t, sp([line(t); JOINTS]), Spline::Linear)
                 })
                 .collect(),
             states: (0..1000)
@@ -819,7 +826,10 @@ mod tests {
         let m = momentum();
         let states = wingbeat_states(0.25, 1_000_000_000, 8001);
         let rec = RecordedJoints {
-            setpoints: states.iter().map(|s| (s.t_ns, sp(s.position))).collect(),
+            setpoints: states
+                .iter()
+                .map(|s| (s.t_ns, sp(s.position), Spline::Linear))
+                .collect(),
             states: states.clone(),
         };
         let t = track("c", &rec, 1_000_000_000, 9_000_000_000, 1_000_000, &m).expect("track");

@@ -146,7 +146,10 @@ pub struct SweepConfig {
     pub servo_calibration: Option<[PathBuf; 2]>,
     /// Seed of the simulated rig's random generator.
     pub seed: u64,
-    /// Control (setpoint) rate (Hz).
+    /// Setpoint rate (Hz); default 100. Every setpoint carries position, rate and acceleration,
+    /// and the rig executes the quintic spline through them at each of its steps (its sensor
+    /// rate, 1 kHz), as ROS 2's `joint_trajectory_controller` does; the rate must divide the
+    /// sensor rate into whole steps.
     pub control_rate_hz: f64,
     /// `"ros2"` (default) or `"iceoryx2"`.
     pub transport: String,
@@ -194,7 +197,7 @@ impl Default for SweepConfig {
             rig: PathBuf::from("../rig/robofly.toml"),
             servo_calibration: None,
             seed: 1,
-            control_rate_hz: 1000.0,
+            control_rate_hz: 100.0,
             transport: "ros2".into(),
             flagged_windows: "exclude".into(),
             static_load: "model".into(),

@@ -90,6 +90,22 @@ pub fn replay(
     let points = plan.plan_condition(i, &map, park)?;
     let dt_ns = (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64;
     let dt_s = dt_ns as f64 * 1e-9;
+    // The setpoints as the rig's buffer holds them: the planned points on the control grid,
+    // executed at each step on the spline through them (quintic: the controller sends
+    // positions, rates and accelerations).
+    let ctl_ns = (1e9 / plan.cfg.control_rate_hz).round() as i64;
+    let knots: Vec<crate::interface::joint::Knot> = points
+        .iter()
+        .enumerate()
+        .map(|(k, (sp, _, _))| {
+            (
+                s.start_ns + k as i64 * ctl_ns,
+                *sp,
+                crate::interface::joint::Spline::Quintic,
+            )
+        })
+        .collect();
+    let end_ns = knots.last().map_or(s.start_ns, |k| k.0);
     let mut backend = SimRigBackend::new(plan.rig.clone(), s.seed)?;
     // As the rig node restarts it at the segment's begin: the first step lands on the start.
     if !crate::rig::RigBackend::reset(&mut backend, s.seed, s.start_ns - dt_ns) {
@@ -99,9 +115,17 @@ pub fn replay(
     let mut sums = [[0.0; 6]; 6];
     let mut n = 0usize;
     let mut mismatches = 0usize;
-    for (k, (sp, _, _)) in points.iter().enumerate() {
-        let t = s.start_ns + k as i64 * dt_ns;
-        let (sample, truth) = backend.step_with_truth(sp, dt_s);
+    let mut lower = 0usize;
+    let steps = (end_ns - s.start_ns).div_euclid(dt_ns) + 1;
+    for step in 0..steps {
+        let t = s.start_ns + step * dt_ns;
+        // The bracket of `t` (knots are in order): what `commanded_at` finds, without a search.
+        while lower + 1 < knots.len() && knots[lower + 1].0 < t {
+            lower += 1;
+        }
+        let sp = crate::analysis::tracking::commanded_at(&knots[lower..], t)
+            .expect("a step inside the plan");
+        let (sample, truth) = backend.step_with_truth(&sp, dt_s);
         if t < from || t >= to {
             continue;
         }

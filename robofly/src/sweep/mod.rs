@@ -176,6 +176,21 @@ impl SweepPlan {
         rig: sim_rig::config::RigConfig,
         source: String,
     ) -> anyhow::Result<Self> {
+        // The rig steps at its sensor rate and executes the setpoints on the spline through
+        // them; the setpoints must land on its steps for every segment to start and end on one.
+        let ratio = rig.sensor.sample_rate_hz / cfg.control_rate_hz;
+        let ctl_ns = (1e9 / cfg.control_rate_hz).round() as i64;
+        let step_ns = (1e9 / rig.sensor.sample_rate_hz).round() as i64;
+        if ratio < 1.0 - 1e-9 || ctl_ns % step_ns != 0 {
+            anyhow::bail!(
+                "{source}: control_rate_hz = {} must divide the rig's sensor rate \
+                 ([sensor] sample_rate_hz = {} Hz) into whole steps (e.g. {} or {} Hz)",
+                cfg.control_rate_hz,
+                rig.sensor.sample_rate_hz,
+                rig.sensor.sample_rate_hz,
+                rig.sensor.sample_rate_hz / 10.0
+            );
+        }
         // The maneuver generator checks the limits on sampled peaks; keep a margin so that the
         // control-rate trajectory between those samples never touches the mechanical stop.
         let margin = LIMIT_MARGIN_DEG.to_radians();
@@ -665,6 +680,10 @@ impl SweepRun {
         let node_cfg = RigNodeConfig {
             mode: ClockMode::LockStep,
             batch: crate::rig::node::LOCK_STEP_BATCH,
+            // `/clock` once per batch: every node's spinner reads it (the rig's and the
+            // controller's too), and nothing of a sweep waits on it.
+            clock_period_s: crate::rig::node::LOCK_STEP_BATCH as f64
+                / plan.rig.sensor.sample_rate_hz,
             sensor_rate_hz: plan.rig.sensor.sample_rate_hz,
             authorized_writer: Some(ctl.setpoint_writer()),
             static_transforms: crate::interface::frames::Frames::new(crate::topics::NAMESPACE)
