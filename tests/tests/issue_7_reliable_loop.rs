@@ -329,7 +329,7 @@ const ROGUE_OFFSET: f64 = 0.25;
 /// Force x of every fake wrench sample the rogue publishes.
 const ROGUE_FORCE: f64 = 12345.0;
 /// Joint angle of every fake joint state the rogue publishes.
-const ROGUE_ANGLE: f64 = -3.0;
+const ROGUE_ANGLE: f32 = -3.0;
 
 struct Rogue {
     setpoints: WriterId,
@@ -428,6 +428,7 @@ fn rogue<T: Transport>(
                     force: vec![fake; 10],
                     torque: vec![fake; 10],
                     flags: vec![],
+                    ..Default::default()
                 }));
                 ok(js.publish(&JointStateBatch {
                     header,
@@ -567,13 +568,14 @@ fn rogue_writer_is_refused<T: Transport + 'static>(rig_t: T, ctl_t: T, rogue_t: 
         );
         assert_eq!(Some(&s.bits), produced.get(&s.ns), "at {} ns", s.ns);
     }
-    let rig_positions: BTreeMap<i64, [f64; JOINTS]> = report
+    // The rig's own joint states, as the batches carry them (float32).
+    let rig_positions: BTreeMap<i64, [f32; JOINTS]> = report
         .samples
         .iter()
-        .map(|(t, s)| (*t, s.position))
+        .map(|(t, s)| (*t, s.position.map(|x| x as f32)))
         .collect();
     let batches: Vec<JointStateBatch> = read_topic(&dir, topics::JOINT_STATE_BATCH);
-    let states: Vec<(i64, Vec<f64>)> = batches
+    let states: Vec<(i64, Vec<f32>)> = batches
         .iter()
         .flat_map(|b| b.states().map(|(t, p, _)| (t, p.to_vec())))
         .collect();

@@ -181,22 +181,28 @@ fn check(r: &Run) {
         if let Some(li) = last_index {
             assert_eq!(b.first_index, li + 1, "gap in wrench batches");
         }
-        for k in 0..b.force.len() {
-            let ns = b.header.stamp.as_nanos() + k as i64 * b.sample_period_ns as i64;
+        // The simulated transducer's batches come in the gauge form (ADC codes): decoded,
+        // they must be the rig's own samples bit for bit.
+        assert!(
+            b.is_gauge_form(),
+            "batch at {:?} not in the gauge form",
+            b.header.stamp
+        );
+        for (ns, w, _) in b.samples() {
             assert!(
-                recorded.insert(ns, (b.force[k], b.torque[k])).is_none(),
+                recorded.insert(ns, w).is_none(),
                 "sample at {ns} ns recorded twice"
             );
         }
-        last_index = Some(b.first_index + b.force.len() as u64 - 1);
+        last_index = Some(b.first_index + b.len() as u64 - 1);
     }
     let mut n = 0;
     for (ns, s) in rig_samples.range(start..=end) {
-        let (f, q) = recorded
+        let w = recorded
             .get(ns)
             .unwrap_or_else(|| panic!("rig sample at {ns} ns missing from the recording"));
-        assert_eq!([f.x, f.y, f.z], s.force, "force at {ns}");
-        assert_eq!([q.x, q.y, q.z], s.torque, "torque at {ns}");
+        assert_eq!(w[..3], s.force, "force at {ns}");
+        assert_eq!(w[3..], s.torque, "torque at {ns}");
         n += 1;
     }
     assert_eq!(n, r.plan_len, "one sensor sample per setpoint period");
@@ -248,7 +254,7 @@ fn check(r: &Run) {
         assert_eq!(batch.len(), recorded.len());
         for row in batch {
             let ns = row[1].as_i64().unwrap();
-            assert_eq!(row[2].as_f64().unwrap(), recorded[&ns].0.x);
+            assert_eq!(row[2].as_f64().unwrap(), recorded[&ns][0]);
         }
     }
 }

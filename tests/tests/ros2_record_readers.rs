@@ -80,6 +80,7 @@ fn ros2_recording_is_read_by_rosbags_and_mcap() {
                     .map(|(_, w)| w.torque)
                     .collect(),
                 flags: vec![],
+                ..Default::default()
             },
         )
         .unwrap();
@@ -128,7 +129,7 @@ fn ros2_recording_is_read_by_rosbags_and_mcap() {
             sample_period_ns: 1_000_000,
             first_index: 0,
             name: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
-            position: (0..12).map(f64::from).collect(),
+            position: (0..12u8).map(f32::from).collect(),
             velocity: vec![0.0; 12],
         },
     )

@@ -217,6 +217,7 @@ fn conformance<T: Transport>(mut pair: impl FnMut() -> (T, T), prefix: &str) {
             ],
             torque: vec![Vector3::default(); 3],
             flags: vec![0, 1, 6],
+            ..Default::default()
         },
     );
     roundtrip(

@@ -132,16 +132,13 @@ pub fn read_samples_by_file(
         if m.topic() != topic {
             continue;
         }
-        let b: crate::wire::WrenchBatch = m.decode()?;
-        let t0 = b.header.stamp.as_nanos();
+        let b = m.wrench_batch()?;
         let file = &mut out[m.file_index];
-        for (k, (f, q)) in b.force.iter().zip(&b.torque).enumerate() {
-            file.push(Sample {
-                t_ns: t0 + k as i64 * i64::from(b.sample_period_ns),
-                wrench: [f.x, f.y, f.z, q.x, q.y, q.z],
-                flags: b.flags.get(k).copied().unwrap_or(0),
-            });
-        }
+        file.extend(b.samples().map(|(t_ns, wrench, flags)| Sample {
+            t_ns,
+            wrench,
+            flags,
+        }));
     }
     for f in &mut out {
         f.sort_by_key(|s| s.t_ns);

@@ -15,7 +15,6 @@ use super::Sample;
 use super::static_load::Pose;
 use super::tracking::joint_samples;
 use crate::record::{BagReader, RecordError};
-use crate::wire::WrenchBatch;
 
 /// A window to collect: the bag file its condition was recorded in and rig time `[from, to)`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -169,11 +168,8 @@ pub fn stream_windows(
                 .filter(move |&k| t < windows[k].to_ns)
         };
         if is_wrench {
-            let b: WrenchBatch = m.decode()?;
-            let t0 = b.header.stamp.as_nanos();
-            let dt = i64::from(b.sample_period_ns);
-            for (j, (f, q)) in b.force.iter().zip(&b.torque).enumerate() {
-                let t = t0 + j as i64 * dt;
+            let b = m.wrench_batch()?;
+            for (t, wrench, flags) in b.samples() {
                 if t > newest[file] {
                     newest[file] = t;
                     summary.samples += 1;
@@ -185,8 +181,8 @@ pub fn stream_windows(
                     }
                     open.entry(k).or_default().samples.push(Sample {
                         t_ns: t,
-                        wrench: [f.x, f.y, f.z, q.x, q.y, q.z],
-                        flags: b.flags.get(j).copied().unwrap_or(0),
+                        wrench,
+                        flags,
                     });
                 }
             }
@@ -233,6 +229,7 @@ mod tests {
     use super::*;
     use crate::record::BagWriter;
     use crate::topics;
+    use crate::wire::WrenchBatch;
     use crate::wire::{Header, JOINT_NAMES, JointStateBatch, Time, Vector3};
 
     const DT: i64 = 1_000_000;
@@ -263,7 +260,7 @@ mod tests {
                     first_index: first as u64,
                     force: (0..n).map(v).collect(),
                     torque: (0..n).map(v).collect(),
-                    flags: vec![],
+                    ..Default::default()
                 },
             )
             .unwrap();
@@ -277,7 +274,7 @@ mod tests {
                         first_index: first as u64,
                         name: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
                         position: (0..n * 6)
-                            .map(|i| (first as usize * 6 + i) as f64)
+                            .map(|i| (first as usize * 6 + i) as f32)
                             .collect(),
                         velocity: vec![0.0; n * 6],
                     },

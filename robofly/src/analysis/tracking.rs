@@ -65,37 +65,62 @@ impl RecordedJoints {
 /// with a joint missing are left out; a batch whose arrays disagree with its names is an error.
 pub fn joint_samples(m: &BagMessage) -> Result<Vec<JointSample>, RecordError> {
     if m.channel.type_name == JointStateBatch::type_name() {
-        let b: JointStateBatch = m.decode()?;
-        if !b.is_empty() && !b.is_consistent() {
-            return Err(RecordError::BadMessage {
-                topic: m.topic().to_string(),
-                log_time_ns: m.log_time_ns,
-                reason: format!(
-                    "{} names but {} positions and {} velocities",
-                    b.name.len(),
-                    b.position.len(),
-                    b.velocity.len()
-                ),
-            });
+        if crate::wire::is_float64_joint_state_schema(&m.channel.schema_text) {
+            let b = crate::wire::JointStateBatchF64::decode(&m.data)?;
+            let (t0, dt) = (b.header.stamp.as_nanos(), b.sample_period_ns);
+            batch_samples(m, &b.name, t0, dt, &b.position, &b.velocity)
+        } else {
+            let b: JointStateBatch = m.decode()?;
+            let (t0, dt) = (b.header.stamp.as_nanos(), b.sample_period_ns);
+            batch_samples(m, &b.name, t0, dt, &b.position, &b.velocity)
         }
-        let order: Option<Vec<usize>> = JOINT_NAMES
-            .iter()
-            .map(|j| b.name.iter().position(|n| n == j))
-            .collect();
-        let Some(order) = order else {
-            return Ok(Vec::new());
-        };
-        Ok(b.states()
-            .map(|(t_ns, p, v)| JointSample {
-                t_ns,
-                position: std::array::from_fn(|j| p[order[j]]),
-                velocity: std::array::from_fn(|j| v[order[j]]),
-            })
-            .collect())
     } else {
         let js: JointState = m.decode()?;
         Ok(joint_sample(&js).into_iter().collect())
     }
+}
+
+/// The states of a joint-state batch (either value type) in [`JOINT_NAMES`] order; a batch
+/// whose arrays do not agree with its names is an error naming the topic and time.
+fn batch_samples<T: Copy + Into<f64>>(
+    m: &BagMessage,
+    names: &[String],
+    t0: i64,
+    dt: u32,
+    position: &[T],
+    velocity: &[T],
+) -> Result<Vec<JointSample>, RecordError> {
+    let n = names.len();
+    if !position.is_empty()
+        && (n == 0 || position.len() % n != 0 || velocity.len() != position.len())
+    {
+        return Err(RecordError::BadMessage {
+            topic: m.topic().to_string(),
+            log_time_ns: m.log_time_ns,
+            reason: format!(
+                "{n} names but {} positions and {} velocities",
+                position.len(),
+                velocity.len()
+            ),
+        });
+    }
+    let order: Option<Vec<usize>> = JOINT_NAMES
+        .iter()
+        .map(|j| names.iter().position(|n| n == j))
+        .collect();
+    let Some(order) = order else {
+        return Ok(Vec::new());
+    };
+    Ok(position
+        .chunks_exact(n)
+        .zip(velocity.chunks_exact(n))
+        .enumerate()
+        .map(|(k, (p, v))| JointSample {
+            t_ns: t0 + k as i64 * i64::from(dt),
+            position: std::array::from_fn(|j| p[order[j]].into()),
+            velocity: std::array::from_fn(|j| v[order[j]].into()),
+        })
+        .collect())
 }
 
 /// The joint state `m` in [`JOINT_NAMES`] order (joints by name; without names, in the
@@ -744,13 +769,15 @@ mod tests {
                     };
                     for k in 0..20 {
                         let ts = t + k * 1_000_000;
+                        // As recorded: float32 values.
+                        let f32_of = |a: [f64; JOINTS]| a.map(|x| f64::from(x as f32));
                         let s = JointSample {
                             t_ns: ts,
-                            position: exe(ts, file),
-                            velocity: cmd(ts),
+                            position: f32_of(exe(ts, file)),
+                            velocity: f32_of(cmd(ts)),
                         };
-                        batch.position.extend_from_slice(&s.position);
-                        batch.velocity.extend_from_slice(&s.velocity);
+                        batch.position.extend(s.position.iter().map(|x| *x as f32));
+                        batch.velocity.extend(s.velocity.iter().map(|x| *x as f32));
                         mem.states.push(s);
                     }
                     bag.write(&topics.joint_state_batch, t as u64, &batch)

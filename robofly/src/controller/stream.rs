@@ -577,7 +577,7 @@ impl<T: Transport> Controller<T> {
         while let Some((b, w)) = item.take() {
             if is_rig(&mut self.disturbances, w, 0) {
                 let t0 = b.header.stamp.as_nanos();
-                let n = b.force.len() as i64;
+                let n = b.len() as i64;
                 if n > 0 {
                     newest = newest.max(t0 + (n - 1) * i64::from(b.sample_period_ns));
                 }

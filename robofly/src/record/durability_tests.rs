@@ -351,7 +351,7 @@ fn wrench_batches_are_read_per_file_and_merged() {
         first_index: 0,
         force: vec![Vector3 { x, y: 0.0, z: 0.0 }; 3],
         torque: vec![Vector3::default(); 3],
-        flags: vec![],
+        ..Default::default()
     };
     let mut w = BagWriter::create(&dir).unwrap();
     w.add_topic::<WrenchBatch>(crate::topics::WRENCH_BATCH, "")

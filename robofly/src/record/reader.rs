@@ -5,7 +5,7 @@
 use super::RecordError;
 use super::info;
 use super::scan::{self, Scanner, Tail};
-use crate::wire::{self, RosMessage, WrenchBatch};
+use crate::wire::{self, RosMessage};
 use mcap::records::Record;
 use std::collections::{BTreeMap, HashMap};
 use std::io::BufReader;
@@ -19,6 +19,8 @@ pub struct BagChannel {
     pub topic: String,
     /// ROS type (the schema name), empty without a schema.
     pub type_name: String,
+    /// The schema's text (`ros2msg` definition), empty without a schema.
+    pub schema_text: String,
     /// Message encoding (`cdr`).
     pub message_encoding: String,
     /// Channel metadata (`offered_qos_profiles`).
@@ -51,6 +53,20 @@ impl BagMessage {
     /// Decode the payload as `M`.
     pub fn decode<M: RosMessage>(&self) -> Result<M, RecordError> {
         Ok(wire::decode(&self.data)?)
+    }
+
+    /// Decode the payload as a `WrenchBatch` (also of the layout older recordings hold) and
+    /// check it: an inconsistent batch is an error naming the topic and time.
+    pub fn wrench_batch(&self) -> Result<wire::WrenchBatch, RecordError> {
+        let b = wire::decode_wrench_batch(&self.data)?;
+        match b.inconsistency() {
+            None => Ok(b),
+            Some(reason) => Err(RecordError::BadMessage {
+                topic: self.topic().to_string(),
+                log_time_ns: self.log_time_ns,
+                reason,
+            }),
+        }
     }
 }
 
@@ -272,7 +288,7 @@ struct FileMessages {
     index: usize,
     path: PathBuf,
     scanner: Scanner<BufReader<std::fs::File>>,
-    schemas: HashMap<u16, String>,
+    schemas: HashMap<u16, (String, String)>,
     channels: HashMap<u16, Arc<BagChannel>>,
 }
 
@@ -311,16 +327,19 @@ impl Messages {
                 continue;
             }
             match s.record {
-                Record::Schema { header, .. } => {
-                    cur.schemas.insert(header.id, header.name);
+                Record::Schema { header, data } => {
+                    let text = String::from_utf8_lossy(&data).into_owned();
+                    cur.schemas.insert(header.id, (header.name, text));
                 }
                 Record::Channel(c) => {
-                    let type_name = cur.schemas.get(&c.schema_id).cloned().unwrap_or_default();
+                    let (type_name, schema_text) =
+                        cur.schemas.get(&c.schema_id).cloned().unwrap_or_default();
                     cur.channels.insert(
                         c.id,
                         Arc::new(BagChannel {
                             topic: c.topic,
                             type_name,
+                            schema_text,
                             message_encoding: c.message_encoding,
                             metadata: c.metadata,
                         }),
@@ -388,15 +407,9 @@ pub fn read_wrench_batches_by_file(
         if m.topic() != crate::topics::WRENCH_BATCH {
             continue;
         }
-        let b: WrenchBatch = m.decode()?;
-        let t0 = b.header.stamp.as_nanos();
+        let b = m.wrench_batch()?;
         let samples = &mut out[m.file_index];
-        for (k, (f, q)) in b.force.iter().zip(&b.torque).enumerate() {
-            samples.push((
-                t0 + k as i64 * i64::from(b.sample_period_ns),
-                [f.x, f.y, f.z, q.x, q.y, q.z],
-            ));
-        }
+        samples.extend(b.samples().map(|(t, w, _)| (t, w)));
     }
     for s in &mut out {
         s.sort_by_key(|s| s.0);

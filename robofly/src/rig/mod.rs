@@ -32,6 +32,13 @@ pub struct RigSample {
     pub flags: u8,
     /// The joint setpoint the rig executed in this step (rad), filled in by the node.
     pub commanded: [f64; JOINTS],
+    /// The transducer's six ADC codes of this sample, given only when they reproduce `force`
+    /// and `torque` bit for bit through [`RigBackend::gauge_calibration`] and `gauge_tare_v`
+    /// ([`crate::wire::gauge_wrench`]); `None` otherwise (no ADC, a held sample, the sample
+    /// in which a tare completes).
+    pub gauge_code: Option<[i32; 6]>,
+    /// The tare in force for `gauge_code` (gauge volts).
+    pub gauge_tare_v: [f64; 6],
 }
 
 /// The physics of the rig: the simulator or the hardware driver.
@@ -40,6 +47,13 @@ pub trait RigBackend: Send {
     fn step(&mut self, setpoint: &JointSetpoint, dt_s: f64) -> RigSample;
     /// Zero the F/T sensor at the current load.
     fn tare(&mut self);
+    /// The transducer's gauge calibration when its samples come from ADC codes: volts per
+    /// code and the calibration matrix `C` (36 values row-major). Samples may then carry
+    /// [`RigSample::gauge_code`], and the rig publishes the compact gauge form of
+    /// `WrenchBatch`. Default: none.
+    fn gauge_calibration(&self) -> Option<(f64, [f64; 36])> {
+        None
+    }
     /// Start over from a fresh state whose random streams are seeded by `seed`, at rest in
     /// the park pose (a lock-step simulation's segment start), with the fresh state at rig
     /// time `t0_ns` (ns): what is a function of absolute time (a transducer's temperature
@@ -100,6 +114,7 @@ impl RigBackend for TrackingBackend {
             saturated: false,
             flags: 0,
             commanded: sp.position,
+            ..Default::default()
         };
         self.last
     }

@@ -312,6 +312,11 @@ pub struct RigNode<'b, B: RigBackend> {
     motion: Motion,
     last_sp: JointSetpoint,
     batch: WrenchBatch,
+    /// Whether every sample of the batch being filled carries gauge codes with one tare: it
+    /// is then sent in the gauge form.
+    batch_gauge_ok: bool,
+    /// The backend's gauge calibration (volts per code, `C` row-major), if it has one.
+    gauge_calibration: Option<(f64, Vec<f64>)>,
     joint_batch: JointStateBatch,
     /// Whether a reader of the per-sample wrench topic is matched (probed every
     /// [`LIVE_PROBE_BATCHES`] batches): without one, per-sample messages are not sent.
@@ -371,6 +376,7 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
         check_config(cfg)?;
         let dt_ns = (1e9 / cfg.sensor_rate_hz).round() as i64;
         let io = Endpoints::create(t, cfg)?;
+        let gauge_calibration = backend.gauge_calibration().map(|(l, c)| (l, c.to_vec()));
         let t0 = match cfg.mode {
             // On the step grid, so that setpoints on whole control periods land on steps.
             ClockMode::RealTime => wall_ns().div_euclid(dt_ns) * dt_ns,
@@ -395,8 +401,11 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
                 first_index: 0,
                 force: Vec::with_capacity(cfg.batch),
                 torque: Vec::with_capacity(cfg.batch),
-                flags: Vec::new(),
+                gauge_code: Vec::with_capacity(6 * cfg.batch),
+                ..Default::default()
             },
+            batch_gauge_ok: false,
+            gauge_calibration,
             joint_batch: JointStateBatch {
                 sample_period_ns: dt_ns as u32,
                 name: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
@@ -917,9 +926,22 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
             self.batch.first_index = (self.now_ns / self.dt_ns).max(0) as u64;
             self.joint_batch.header.stamp = stamp;
             self.joint_batch.first_index = self.batch.first_index;
+            self.batch_gauge_ok = self.gauge_calibration.is_some();
+            self.batch.gauge_tare_v.clear();
+            self.batch.gauge_tare_v.extend_from_slice(&s.gauge_tare_v);
         }
-        self.joint_batch.position.extend_from_slice(&s.position);
-        self.joint_batch.velocity.extend_from_slice(&s.velocity);
+        match s.gauge_code {
+            Some(code) if self.batch_gauge_ok && self.batch.gauge_tare_v == s.gauge_tare_v => {
+                self.batch.gauge_code.extend_from_slice(&code);
+            }
+            _ => self.batch_gauge_ok = false,
+        }
+        self.joint_batch
+            .position
+            .extend(s.position.iter().map(|x| *x as f32));
+        self.joint_batch
+            .velocity
+            .extend(s.velocity.iter().map(|x| *x as f32));
         if s.flags != 0 && self.batch.flags.is_empty() {
             // Flags are sent once a sample of the batch has one.
             self.batch.flags = vec![0; self.batch.force.len()];
@@ -959,14 +981,39 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
     /// Queue the partial batch (segment end, stop end).
     fn flush_batch_quiet(&mut self) {
         if !self.batch.force.is_empty() {
-            let b = WrenchBatch {
+            let n = self.batch.force.len();
+            let mut b = WrenchBatch {
                 header: self.batch.header.clone(),
                 sample_period_ns: self.batch.sample_period_ns,
                 first_index: self.batch.first_index,
-                force: std::mem::take(&mut self.batch.force),
-                torque: std::mem::take(&mut self.batch.torque),
                 flags: std::mem::take(&mut self.batch.flags),
+                ..Default::default()
             };
+            match &self.gauge_calibration {
+                // Every sample's codes reproduce it: the gauge form, a fifth of the bytes.
+                Some((lsb, c)) if self.batch_gauge_ok && self.batch.gauge_code.len() == 6 * n => {
+                    b.gauge_code = std::mem::replace(
+                        &mut self.batch.gauge_code,
+                        Vec::with_capacity(6 * self.cfg.batch),
+                    );
+                    b.gauge_lsb_v = *lsb;
+                    b.gauge_tare_v = self.batch.gauge_tare_v.clone();
+                    b.calibration = c.clone();
+                    self.batch.force.clear();
+                    self.batch.torque.clear();
+                }
+                _ => {
+                    b.force = std::mem::replace(
+                        &mut self.batch.force,
+                        Vec::with_capacity(self.cfg.batch),
+                    );
+                    b.torque = std::mem::replace(
+                        &mut self.batch.torque,
+                        Vec::with_capacity(self.cfg.batch),
+                    );
+                    self.batch.gauge_code.clear();
+                }
+            }
             self.outbox.push(Outgoing::Batch(b));
             // The joint states of the same steps.
             let cap = 6 * self.cfg.batch;

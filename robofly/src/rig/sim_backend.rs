@@ -25,13 +25,55 @@ pub struct SimRigBackend {
     pub refused_setpoints: u64,
     /// Steps in which `Rig::step` failed; the previous sample was reported for them.
     pub step_errors: u64,
+    /// The transducer's ADC volts per code and calibration matrix (both forms), if it has an
+    /// ADC: samples then carry their codes.
+    gauge: Option<Gauge>,
+}
+
+#[derive(Debug, Clone)]
+struct Gauge {
+    lsb_v: f64,
+    c: nalgebra::Matrix6<f64>,
+    rows: [f64; 36],
+}
+
+impl Gauge {
+    fn of(rig: &mut Rig) -> Option<Gauge> {
+        let sensor = rig.sensor_mut();
+        let lsb_v = sensor.config().adc?.lsb_v();
+        let m = sensor.calibration().matrix;
+        Some(Gauge {
+            lsb_v,
+            c: sensor.calibration().matrix6(),
+            rows: std::array::from_fn(|k| m[k / 6][k % 6]),
+        })
+    }
+
+    /// The codes of `ss` if they give its wrench bit for bit with the tare now in force.
+    fn codes(&self, ss: &sim_rig::sensor::SensorSample, tare_v: &[f64; 6]) -> Option<[i32; 6]> {
+        let mut code = [0i32; 6];
+        for i in 0..6 {
+            let c = (ss.raw_gauges[i] / self.lsb_v).round();
+            if c.is_nan() || c.abs() > f64::from(i32::MAX) || c * self.lsb_v != ss.raw_gauges[i] {
+                return None;
+            }
+            code[i] = c as i32;
+        }
+        let w = crate::wire::gauge_wrench(&self.c, self.lsb_v, tare_v, &code);
+        w.iter()
+            .zip(&ss.wrench)
+            .all(|(a, b)| a.to_bits() == b.to_bits())
+            .then_some(code)
+    }
 }
 
 impl SimRigBackend {
     /// Build the simulated rig from `cfg` with sensor noise seed `seed`.
     pub fn new(cfg: RigConfig, seed: u64) -> Result<Self, RigError> {
+        let mut rig = Rig::new(cfg.clone(), seed)?;
         Ok(SimRigBackend {
-            rig: Rig::new(cfg.clone(), seed)?,
+            gauge: Gauge::of(&mut rig),
+            rig,
             cfg,
             last_cmd: Commands::default(),
             last: RigSample::default(),
@@ -85,6 +127,7 @@ impl SimRigBackend {
                 let held = RigSample {
                     saturated: true,
                     flags: flags::HELD,
+                    gauge_code: None,
                     ..self.last
                 };
                 return (held, None);
@@ -114,12 +157,20 @@ impl SimRigBackend {
             Some(ss) => {
                 s.force = [ss.wrench[0], ss.wrench[1], ss.wrench[2]];
                 s.torque = [ss.wrench[3], ss.wrench[4], ss.wrench[5]];
+                s.gauge_tare_v = self.rig.sensor_mut().tare_gauges_v();
+                s.gauge_code = self
+                    .gauge
+                    .as_ref()
+                    .and_then(|g| g.codes(ss, &s.gauge_tare_v));
                 if ss.saturated.iter().any(|b| *b) || ss.over_range.iter().any(|b| *b) {
                     s.flags |= flags::SENSOR_SATURATED;
                 }
             }
             // No transducer sample in this step: the previous one is repeated.
-            None => s.flags |= flags::HELD,
+            None => {
+                s.flags |= flags::HELD;
+                s.gauge_code = None;
+            }
         }
         s.saturated = s.flags & (flags::SENSOR_SATURATED | flags::ACTUATOR_LIMITED) != 0;
         self.last = s;
@@ -155,8 +206,62 @@ impl RigBackend for SimRigBackend {
         }
     }
 
+    fn gauge_calibration(&self) -> Option<(f64, [f64; 36])> {
+        self.gauge.as_ref().map(|g| (g.lsb_v, g.rows))
+    }
+
     fn tare(&mut self) {
         // A tare of TARE_SAMPLES samples; only fails for a zero count.
         let _ = self.rig.sensor_mut().start_tare(TARE_SAMPLES);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_simulated_transducer_s_samples_carry_codes_that_reproduce_them() {
+        // The default rig (16-bit ADC) through a tare and a wingbeat-like motion: every
+        // sample's codes give its wrench bit for bit, except the one in which the tare
+        // completes (the tare in force changes inside it).
+        let mut b = SimRigBackend::new(RigConfig::default(), 3).unwrap();
+        let (lsb, rows) = b.gauge_calibration().expect("an ADC");
+        let c = nalgebra::Matrix6::from_row_slice(&rows);
+        let (mut with, mut without) = (0, 0);
+        for k in 0..3000 {
+            if k == 500 {
+                b.tare();
+            }
+            let t = k as f64 * 1e-3;
+            let mut sp = JointSetpoint::default();
+            sp.position[0] = 0.8 * (2.0 * std::f64::consts::PI * 0.5 * t).sin();
+            sp.position[2] = std::f64::consts::FRAC_PI_2 + 0.5 * (std::f64::consts::PI * t).cos();
+            let s = b.step(&sp, 1e-3);
+            match s.gauge_code {
+                Some(code) => {
+                    with += 1;
+                    let w = crate::wire::gauge_wrench(&c, lsb, &s.gauge_tare_v, &code);
+                    let got = [
+                        s.force[0],
+                        s.force[1],
+                        s.force[2],
+                        s.torque[0],
+                        s.torque[1],
+                        s.torque[2],
+                    ];
+                    assert_eq!(w.map(f64::to_bits), got.map(f64::to_bits), "step {k}");
+                }
+                None => without += 1,
+            }
+        }
+        assert!(without <= 1, "{without} samples without codes");
+        assert!(with >= 2999);
+        // No ADC: no codes.
+        let mut cfg = RigConfig::default();
+        cfg.sensor.adc = None;
+        let mut b = SimRigBackend::new(cfg, 3).unwrap();
+        assert!(b.gauge_calibration().is_none());
+        assert!(b.step(&JointSetpoint::default(), 1e-3).gauge_code.is_none());
     }
 }

@@ -144,13 +144,12 @@ impl Sample {
 pub fn recorded_samples(dir: &Path) -> Vec<Sample> {
     let mut out = Vec::new();
     for b in read_topic::<WrenchBatch>(dir, robofly::topics::WRENCH_BATCH) {
-        assert_eq!(b.force.len(), b.torque.len(), "batch force/torque lengths");
-        let t0 = b.header.stamp.as_nanos();
-        for (k, (f, q)) in b.force.iter().zip(&b.torque).enumerate() {
+        assert_eq!(b.inconsistency(), None, "batch at {:?}", b.header.stamp);
+        for (k, (ns, w, _)) in b.samples().enumerate() {
             out.push(Sample {
-                ns: t0 + k as i64 * i64::from(b.sample_period_ns),
+                ns,
                 index: b.first_index + k as u64,
-                bits: [f.x, f.y, f.z, q.x, q.y, q.z].map(f64::to_bits),
+                bits: w.map(f64::to_bits),
             });
         }
     }

@@ -104,8 +104,21 @@ pub fn encode<M: RosMessage>(msg: &M) -> Result<Vec<u8>, WireError> {
 
 /// Decode a serialized ROS 2 payload (encapsulation header + CDR body, either byte order).
 pub fn decode<M: RosMessage>(payload: &[u8]) -> Result<M, WireError> {
+    decode_named(payload, &M::type_name())
+}
+
+/// [`decode`] for a type that is not a [`RosMessage`] (an older layout of one), named
+/// `type_name` in errors.
+pub(crate) fn decode_de<M: serde::de::DeserializeOwned>(payload: &[u8]) -> Result<M, WireError> {
+    decode_named(payload, "an older layout")
+}
+
+fn decode_named<M: serde::de::DeserializeOwned>(
+    payload: &[u8],
+    type_name: &str,
+) -> Result<M, WireError> {
     let header = payload.get(..4).ok_or_else(|| WireError::Encapsulation {
-        type_name: M::type_name(),
+        type_name: type_name.to_string(),
         header: payload.to_vec(),
     })?;
     let body = &payload[4..];
@@ -114,13 +127,13 @@ pub fn decode<M: RosMessage>(payload: &[u8]) -> Result<M, WireError> {
         (0x00, 0x00) => cdr_encoding::from_bytes::<M, byteorder::BigEndian>(body),
         _ => {
             return Err(WireError::Encapsulation {
-                type_name: M::type_name(),
+                type_name: type_name.to_string(),
                 header: header.to_vec(),
             });
         }
     };
     result.map(|(m, _)| m).map_err(|source| WireError::Decode {
-        type_name: M::type_name(),
+        type_name: type_name.to_string(),
         len: payload.len(),
         source,
     })
@@ -200,5 +213,109 @@ mod tests {
         };
         let back: JointTrajectory = decode(&encode(&msg).unwrap()).unwrap();
         assert_eq!(back, msg);
+    }
+
+    /// A batch of `n` samples in the force/torque form, from codes through `C`.
+    fn gauge_batch(n: usize) -> (WrenchBatch, WrenchBatch) {
+        let cal: Vec<f64> = (0..36)
+            .map(|k| if k % 7 == 0 { 2.5 } else { 0.01 * k as f64 })
+            .collect();
+        let c = nalgebra::Matrix6::from_row_slice(&cal);
+        let (lsb, tare) = (20.0 / 65536.0, vec![0.01, -0.02, 0.0, 0.003, 0.1, -0.1]);
+        let codes: Vec<i32> = (0..6 * n as i32)
+            .map(|k| (k * 7919) % 65536 - 32768)
+            .collect();
+        let w: Vec<[f64; 6]> = codes
+            .chunks(6)
+            .map(|g| gauge_wrench(&c, lsb, &tare, g))
+            .collect();
+        let header = Header {
+            stamp: Time::from_nanos(5_000_000),
+            frame_id: "s".into(),
+        };
+        let v = |a: &[f64]| Vector3 {
+            x: a[0],
+            y: a[1],
+            z: a[2],
+        };
+        let ft = WrenchBatch {
+            header: header.clone(),
+            sample_period_ns: 1_000_000,
+            first_index: 5,
+            force: w.iter().map(|w| v(&w[..3])).collect(),
+            torque: w.iter().map(|w| v(&w[3..])).collect(),
+            flags: vec![0; n],
+            ..Default::default()
+        };
+        let gauge = WrenchBatch {
+            force: vec![],
+            torque: vec![],
+            gauge_code: codes,
+            gauge_lsb_v: lsb,
+            gauge_tare_v: tare,
+            calibration: cal,
+            ..ft.clone()
+        };
+        (ft, gauge)
+    }
+
+    #[test]
+    fn both_forms_of_a_wrench_batch_give_the_same_samples() {
+        let (ft, gauge) = gauge_batch(100);
+        assert!(!ft.is_gauge_form() && gauge.is_gauge_form());
+        assert_eq!((ft.len(), gauge.len()), (100, 100));
+        assert_eq!((ft.inconsistency(), gauge.inconsistency()), (None, None));
+        let a: Vec<_> = ft.samples().collect();
+        let back: WrenchBatch = decode(&encode(&gauge).unwrap()).unwrap();
+        let b: Vec<_> = back.samples().collect();
+        assert_eq!(a.len(), 100);
+        for (x, y) in a.iter().zip(&b) {
+            assert_eq!(x.0, y.0);
+            assert_eq!(x.1.map(f64::to_bits), y.1.map(f64::to_bits));
+        }
+        assert_eq!(a[1].0, 6_000_000);
+        // Smaller on the wire: 24 bytes of codes per sample against 48 of doubles (and the
+        // codes compress far better).
+        let (g, f) = (encode(&gauge).unwrap().len(), encode(&ft).unwrap().len());
+        assert!(g * 100 < f * 65, "{g} vs {f}");
+        // Broken batches say what is wrong.
+        let mut both = gauge.clone();
+        both.force = ft.force.clone();
+        assert!(both.inconsistency().unwrap().contains("both forms"));
+        let mut short = gauge.clone();
+        short.calibration.pop();
+        assert!(short.inconsistency().unwrap().contains("35 calibration"));
+        let mut flags = ft.clone();
+        flags.flags.pop();
+        assert!(flags.inconsistency().unwrap().contains("99 flags"));
+    }
+
+    #[test]
+    fn a_wrench_batch_of_the_older_layout_is_read() {
+        // The layout without the gauge-form fields, as older recordings hold it.
+        #[derive(serde::Serialize)]
+        struct V1 {
+            header: Header,
+            sample_period_ns: u32,
+            first_index: u64,
+            force: Vec<Vector3>,
+            torque: Vec<Vector3>,
+            flags: Vec<u8>,
+        }
+        let (ft, _) = gauge_batch(3);
+        let v1 = V1 {
+            header: ft.header.clone(),
+            sample_period_ns: ft.sample_period_ns,
+            first_index: ft.first_index,
+            force: ft.force.clone(),
+            torque: ft.torque.clone(),
+            flags: ft.flags.clone(),
+        };
+        let mut bytes = CDR_LE_HEADER.to_vec();
+        cdr_encoding::to_writer::<_, LittleEndian, _>(&mut bytes, &v1).unwrap();
+        assert!(decode::<WrenchBatch>(&bytes).is_err());
+        assert_eq!(decode_wrench_batch(&bytes).unwrap(), ft);
+        assert_eq!(decode_wrench_batch(&encode(&ft).unwrap()).unwrap(), ft);
+        assert!(decode_wrench_batch(&bytes[..bytes.len() - 9]).is_err());
     }
 }

@@ -332,8 +332,152 @@ pub struct WrenchBatch {
     pub torque: Vec<Vector3>,
     /// Quality flags, one per sample ([`sample_flags`] bits); empty = all good.
     pub flags: Vec<u8>,
+    /// Gauge form: six ADC codes per sample (then `force` and `torque` are empty); empty in
+    /// the force/torque form.
+    pub gauge_code: Vec<i32>,
+    /// Gauge form: volts of one code.
+    pub gauge_lsb_v: f64,
+    /// Gauge form: the tare in force (six gauge volts).
+    pub gauge_tare_v: Vec<f64>,
+    /// Gauge form: the calibration matrix `C`, 36 values row-major (N/V, N·m/V).
+    pub calibration: Vec<f64>,
 }
 ros_message!(WrenchBatch, "robofly_msgs", "WrenchBatch");
+
+/// The wrench `C · (code · lsb − tare)` (N, N·m) of one sample's six gauge codes, computed
+/// exactly as the simulated transducer computes its output (`sim_rig::sensor`), so that the
+/// same codes give the same bits.
+pub fn gauge_wrench(
+    c: &nalgebra::Matrix6<f64>,
+    lsb_v: f64,
+    tare_v: &[f64],
+    code: &[i32],
+) -> [f64; 6] {
+    let tared: [f64; 6] = std::array::from_fn(|i| f64::from(code[i]) * lsb_v - tare_v[i]);
+    let w = c * nalgebra::Vector6::from_column_slice(&tared);
+    std::array::from_fn(|i| w[i])
+}
+
+impl WrenchBatch {
+    /// Whether the batch is in the gauge form.
+    pub fn is_gauge_form(&self) -> bool {
+        !self.gauge_code.is_empty()
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        if self.is_gauge_form() {
+            self.gauge_code.len() / 6
+        } else {
+            self.force.len().min(self.torque.len())
+        }
+    }
+
+    /// Whether it holds no sample.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Why the arrays do not make a batch, if they do not: one form only, its arrays of
+    /// matching sizes, the flags empty or one per sample.
+    pub fn inconsistency(&self) -> Option<String> {
+        let n = self.len();
+        if self.is_gauge_form() {
+            if !self.force.is_empty() || !self.torque.is_empty() {
+                return Some("both forms: gauge codes and force/torque".into());
+            }
+            if self.gauge_code.len() % 6 != 0
+                || self.gauge_tare_v.len() != 6
+                || self.calibration.len() != 36
+                || !self.gauge_lsb_v.is_finite()
+            {
+                return Some(format!(
+                    "gauge form with {} codes, {} tare values, {} calibration values, lsb {}",
+                    self.gauge_code.len(),
+                    self.gauge_tare_v.len(),
+                    self.calibration.len(),
+                    self.gauge_lsb_v
+                ));
+            }
+        } else if self.force.len() != self.torque.len() {
+            return Some(format!(
+                "{} forces but {} torques",
+                self.force.len(),
+                self.torque.len()
+            ));
+        }
+        if !self.flags.is_empty() && self.flags.len() != n {
+            return Some(format!("{} flags for {n} samples", self.flags.len()));
+        }
+        None
+    }
+
+    /// The samples as `(stamp ns, [Fx, Fy, Fz, Tx, Ty, Tz], flags)`, in either form (of a
+    /// consistent batch; see [`WrenchBatch::inconsistency`]).
+    pub fn samples(&self) -> impl Iterator<Item = (i64, [f64; 6], u8)> + '_ {
+        let t0 = self.header.stamp.as_nanos();
+        let dt = i64::from(self.sample_period_ns);
+        let c =
+            (self.is_gauge_form() && self.calibration.len() == 36 && self.gauge_tare_v.len() == 6)
+                .then(|| nalgebra::Matrix6::from_row_slice(&self.calibration));
+        let codes = if c.is_some() {
+            self.gauge_code.chunks_exact(6)
+        } else {
+            [].chunks_exact(6)
+        };
+        let ft = self
+            .force
+            .iter()
+            .zip(&self.torque)
+            .map(|(f, q)| [f.x, f.y, f.z, q.x, q.y, q.z]);
+        let from_codes = codes.map(move |code| {
+            gauge_wrench(
+                c.as_ref().expect("gauge form"),
+                self.gauge_lsb_v,
+                &self.gauge_tare_v,
+                code,
+            )
+        });
+        ft.chain(from_codes).enumerate().map(move |(k, w)| {
+            (
+                t0 + k as i64 * dt,
+                w,
+                self.flags.get(k).copied().unwrap_or(0),
+            )
+        })
+    }
+}
+
+/// The layout of `WrenchBatch` before the gauge form: what older recordings hold.
+#[derive(Debug, Clone, Deserialize)]
+struct WrenchBatchV1 {
+    header: Header,
+    sample_period_ns: u32,
+    first_index: u64,
+    force: Vec<Vector3>,
+    torque: Vec<Vector3>,
+    flags: Vec<u8>,
+}
+
+/// Decode a serialized `WrenchBatch` (encapsulation header + CDR), also of the layout older
+/// recordings hold (without the gauge-form fields).
+pub fn decode_wrench_batch(bytes: &[u8]) -> Result<WrenchBatch, super::WireError> {
+    match super::decode::<WrenchBatch>(bytes) {
+        Ok(b) => Ok(b),
+        Err(e) => match super::decode_de::<WrenchBatchV1>(bytes) {
+            Ok(v1) => Ok(WrenchBatch {
+                header: v1.header,
+                sample_period_ns: v1.sample_period_ns,
+                first_index: v1.first_index,
+                force: v1.force,
+                torque: v1.torque,
+                flags: v1.flags,
+                ..WrenchBatch::default()
+            }),
+            Err(_) => Err(e),
+        },
+    }
+}
 
 /// `robofly_msgs/msg/JointStateBatch`: consecutive measured joint states, one per rig step,
 /// in one message (the recorded, reliable form of `sensor_msgs/JointState`). State `k` has
@@ -349,11 +493,44 @@ pub struct JointStateBatch {
     /// Joint names, in the order of each state's values.
     pub name: Vec<String>,
     /// Joint angles (rad), `name.len()` per state.
+    pub position: Vec<f32>,
+    /// Joint rates (rad/s), `name.len()` per state.
+    pub velocity: Vec<f32>,
+}
+ros_message!(JointStateBatch, "robofly_msgs", "JointStateBatch");
+
+/// The layout of `JointStateBatch` before its values became `float32`: what older recordings
+/// hold (their schema says `float64[] position`; [`is_float64_joint_state_schema`]).
+#[derive(Debug, Clone, Default, Deserialize)]
+pub struct JointStateBatchF64 {
+    /// As [`JointStateBatch::header`].
+    pub header: Header,
+    /// As [`JointStateBatch::sample_period_ns`].
+    pub sample_period_ns: u32,
+    /// As [`JointStateBatch::first_index`].
+    pub first_index: u64,
+    /// As [`JointStateBatch::name`].
+    pub name: Vec<String>,
+    /// Joint angles (rad), `name.len()` per state.
     pub position: Vec<f64>,
     /// Joint rates (rad/s), `name.len()` per state.
     pub velocity: Vec<f64>,
 }
-ros_message!(JointStateBatch, "robofly_msgs", "JointStateBatch");
+
+impl JointStateBatchF64 {
+    /// Decode one (encapsulation header + CDR).
+    pub fn decode(bytes: &[u8]) -> Result<Self, super::WireError> {
+        super::decode_de(bytes)
+    }
+}
+
+/// Whether a recording's `ros2msg` schema text of `robofly_msgs/msg/JointStateBatch` is the
+/// older `float64` layout ([`JointStateBatchF64`]).
+pub fn is_float64_joint_state_schema(schema: &str) -> bool {
+    schema
+        .lines()
+        .any(|l| l.trim_start().starts_with("float64[] position"))
+}
 
 impl JointStateBatch {
     /// Number of states.
@@ -377,7 +554,7 @@ impl JointStateBatch {
     }
 
     /// The states as `(stamp ns, positions, velocities)`, in the batch's joint order.
-    pub fn states(&self) -> impl Iterator<Item = (i64, &[f64], &[f64])> {
+    pub fn states(&self) -> impl Iterator<Item = (i64, &[f32], &[f32])> {
         let n = self.name.len().max(1);
         let t0 = self.header.stamp.as_nanos();
         let dt = i64::from(self.sample_period_ns);
