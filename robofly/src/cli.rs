@@ -377,6 +377,10 @@ pub struct SweepArgs {
     /// shard i mod N + 1); combine the shards' folders with `robofly merge`.
     #[arg(long, value_name = "I/N", conflicts_with = "resume")]
     pub shard: Option<crate::sweep::Shard>,
+    /// Record only: finish the bag and leave the analysis to `robofly merge` (the shards of
+    /// `--jobs` run so; a later `robofly report DIR` analyses such a folder too).
+    #[arg(long, hide = true)]
+    pub record_only: bool,
     /// Run N rig/controller pairs at once, each on its own participants in its own private
     /// network namespace: shard k of N in `OUT/shards/k-of-N`, merged into OUT when all are
     /// done. Results equal a serial run's bit for bit. ROS 2 only.

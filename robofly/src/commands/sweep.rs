@@ -117,6 +117,31 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
+    if args.record_only {
+        let total = run.plan().conditions.len();
+        let dir = run.out_dir().to_path_buf();
+        let (done, ex) = run.finish_unanalysed(ex)?;
+        println!(
+            "sweep recorded: {done} of {total} conditions complete in {} (not analysed)",
+            dir.display()
+        );
+        if let Some(e) = ex.error {
+            anyhow::bail!(
+                "{e}\n{done} of {total} conditions complete in {}",
+                dir.display()
+            );
+        }
+        anyhow::ensure!(
+            !ex.interrupted,
+            "interrupted; {done} of {total} conditions complete"
+        );
+        anyhow::ensure!(
+            ex.rig.underruns == 0 && !ex.disturbances.any(),
+            "the rig reported {} fault(s) or the stream was disturbed",
+            ex.rig.underruns
+        );
+        return Ok(());
+    }
     let o = run.finish(ex)?;
     print_outcome(&o)?;
     if o.interrupted {
@@ -304,7 +329,13 @@ fn run_jobs(args: &SweepArgs, plan: SweepPlan, kind: TransportKind) -> anyhow::R
         let child = crate::netns::command(&exe)
             .arg("sweep")
             .arg(&args.sweep)
-            .args(["--shard", &format!("{k}/{n}"), "-q", "--out"])
+            .args([
+                "--shard",
+                &format!("{k}/{n}"),
+                "--record-only",
+                "-q",
+                "--out",
+            ])
             .arg(&dir)
             .stdout(f.try_clone()?)
             .stderr(f)

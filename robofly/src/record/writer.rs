@@ -180,6 +180,10 @@ impl BagWriter {
             .profile("ros2")
             .library(concat!("robofly ", env!("CARGO_PKG_VERSION")))
             .compression(options.zstd.then_some(mcap::Compression::Zstd))
+            // Level 1 in the writing thread: a tenth faster sweep for 5 % more bytes than the
+            // default level 3 with worker threads (docs/benchmarks.md).
+            .compression_level(1)
+            .compression_threads(0)
             .chunk_size(Some(options.chunk_bytes.max(1)))
             .create(BufWriter::with_capacity(1 << 16, file))
             .map_err(|source| RecordError::Mcap {

@@ -119,6 +119,10 @@ pub fn replay(
     let steps = (end_ns - s.start_ns).div_euclid(dt_ns) + 1;
     for step in 0..steps {
         let t = s.start_ns + step * dt_ns;
+        if t >= to {
+            // Nothing after the window enters its means (the blend back to rest).
+            break;
+        }
         // The bracket of `t` (knots are in order): what `commanded_at` finds, without a search.
         while lower + 1 < knots.len() && knots[lower + 1].0 < t {
             lower += 1;

@@ -876,6 +876,21 @@ impl SweepRun {
     }
 }
 
+impl SweepRun {
+    /// Finish the bag without analysing it: for a shard whose folder a merge analyses with
+    /// the others (`robofly sweep --jobs`), where a report of the part would be thrown away.
+    /// Returns the conditions complete in the folder and the execution.
+    pub fn finish_unanalysed(mut self, ex: Execution) -> anyhow::Result<(usize, Execution)> {
+        let bag = self.bag.take().expect("the bag is open until finish");
+        bag.finish()?;
+        let mut complete: Vec<usize> = self.done_before.clone();
+        complete.extend(&ex.completed);
+        complete.sort_unstable();
+        complete.dedup();
+        Ok((complete.len(), ex))
+    }
+}
+
 /// What the recording alone does not tell the report about how it came about.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct RunNotes {
