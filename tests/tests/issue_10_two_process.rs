@@ -109,6 +109,7 @@ fn in_process_sweep(sweep: &Path, out: &Path) {
         namespace: "/robofly".to_string(),
         resume: None,
         shard: None,
+        record_only: false,
         jobs: 1,
         ros_args: None,
         security: Default::default(),

@@ -151,20 +151,18 @@ mod tests {
 
     #[test]
     fn setpoints_at_100_hz_on_the_quintic_spline_are_the_wingbeat_to_far_below_a_microstep() {
-        // The seed's global wingbeat at 0.26 Hz (strong wing rotation at the stroke reversals),
-        // planned at 100 Hz and executed at the rig's 1 kHz steps on the quintic through the
-        // points, against the wingbeat itself at every step.
+        // The seed's global wingbeat, periodically closed as a sweep plays it, at 0.26 Hz
+        // (strong wing rotation at the stroke reversals), planned at 100 Hz and executed at
+        // the rig's 1 kHz steps on the quintic through the points, against the wingbeat itself
+        // at every step of two wingbeats.
         use crate::interface::joint::{Spline, interpolate};
-        let wb = kinematics::seed::global_wingbeat();
+        let wb = kinematics::fit::periodic_closure(&kinematics::seed::global_wingbeat()).unwrap();
         let src = WingbeatTrajectory::new(&wb, 0.26);
         let map = LinearMotorMap::default();
-        let period = 1.0 / 0.26;
-        let knots = plan(&src, SafetyLimits::default(), &map, 100.0, period).unwrap();
+        let knots = plan(&src, SafetyLimits::default(), &map, 100.0, 2.0 / 0.26).unwrap();
         let ns = |k: usize| k as i64 * 10_000_000;
-        // Per 10 ms interval: the largest position and rate error over its 1 ms steps.
-        let mut worst: Vec<(f64, f64)> = Vec::new();
+        let (mut worst_p, mut worst_v) = (0.0f64, 0.0f64);
         for k in 0..knots.len() - 1 {
-            let (mut p, mut v) = (0.0f64, 0.0f64);
             for step in 0..10i64 {
                 let t = ns(k) + step * 1_000_000;
                 let got = interpolate(
@@ -175,36 +173,35 @@ mod tests {
                 );
                 let want = src.sample(t as f64 * 1e-9);
                 for j in 0..JOINTS {
-                    p = p.max((got.position[j] - want.position[j]).abs());
-                    v = v.max((got.velocity[j] - want.velocity[j]).abs());
+                    worst_p = worst_p.max((got.position[j] - want.position[j]).abs());
+                    worst_v = worst_v.max((got.velocity[j] - want.velocity[j]).abs());
                 }
             }
-            worst.push((p, v));
         }
-        // The seed's half-stroke polynomials do not meet exactly at the downstroke → upstroke
-        // junction (the rotation angle steps by ≈ 1 mrad there, one stroke microstep); the
-        // spline bridges that step within the one interval that holds it. Everywhere else the
-        // spline is the wingbeat to far below a microstep (2π/6400 ≈ 9.8e-4 rad) and the
-        // servos' deadband (2 µs of pulse ≈ 3e-3 rad).
-        let rough: Vec<usize> = (0..worst.len()).filter(|k| worst[*k].0 > 1e-9).collect();
-        assert_eq!(rough.len(), 2, "{rough:?}");
-        // One holds the end of the period (upstroke → next downstroke), the other the end of
-        // the downstroke.
-        assert!(
-            rough
-                .iter()
-                .any(|k| ns(*k) as f64 * 1e-9 < period && ns(k + 1) as f64 * 1e-9 > period)
-        );
-        for k in &rough {
-            assert!(worst[*k].0 < 1.2e-3, "at a junction {:e} rad", worst[*k].0);
+        // One microstep of the stroke stepper is 2π/6400 ≈ 9.8e-4 rad; the servos' deadband
+        // (2 µs of pulse) ≈ 3e-3 rad.
+        assert!(worst_p < 5e-9, "position error {worst_p:e} rad");
+        assert!(worst_v < 2e-6, "rate error {worst_v:e} rad/s");
+        // The seed's wingbeat as printed (not closed) steps by ≈ 1 mrad in η at its stroke
+        // boundaries (docs/seed-data.md): the spline bridges that within one interval.
+        let raw = kinematics::seed::global_wingbeat();
+        let raw_src = WingbeatTrajectory::new(&raw, 0.26);
+        let raw_knots = plan(&raw_src, SafetyLimits::default(), &map, 100.0, 1.0 / 0.26).unwrap();
+        let mut raw_worst = 0.0f64;
+        for k in 0..raw_knots.len() - 1 {
+            for step in 0..10i64 {
+                let t = ns(k) + step * 1_000_000;
+                let got = interpolate(
+                    Spline::Quintic,
+                    (ns(k), &raw_knots[k].0),
+                    (ns(k + 1), &raw_knots[k + 1].0),
+                    t,
+                );
+                let want = raw_src.sample(t as f64 * 1e-9);
+                raw_worst = raw_worst.max((got.position[2] - want.position[2]).abs());
+            }
         }
-        let (worst_p, worst_v) = worst
-            .iter()
-            .enumerate()
-            .filter(|(k, _)| !rough.contains(k))
-            .fold((0.0f64, 0.0f64), |(p, v), (_, w)| (p.max(w.0), v.max(w.1)));
-        assert!(worst_p < 1e-9, "position error {worst_p:e} rad");
-        assert!(worst_v < 1e-6, "rate error {worst_v:e} rad/s");
+        assert!(raw_worst > 1e-4 && raw_worst < 1.2e-3, "{raw_worst:e}");
         // And the spline is not trivially exact: linear interpolation between the same points
         // is off by far more.
         let lin = interpolate(
