@@ -54,6 +54,7 @@ fn child_main() -> bool {
         namespace: "/robofly".to_string(),
         resume: opt(parts[2]),
         shard: None,
+        record_only: false,
         jobs: 1,
         ros_args: None,
         security: Default::default(),
