@@ -174,15 +174,21 @@ mod tests {
         #[test]
         fn derivatives_match_finite_differences(x in -0.95f64..0.95, order in 0usize..22) {
             let h = 1e-5;
-            let b0 = basis_with_derivatives(order, 4, x);
-            let bp = basis_with_derivatives(order, 4, x + h);
-            let bm = basis_with_derivatives(order, 4, x - h);
+            // Two derivatives more than compared: the central difference's own error is
+            // h²/6 · f‴ of the differenced function, and it is allowed for (near a zero of
+            // the derivative compared, a bound relative to that derivative alone fails the
+            // exact value: P₁₅⁗(0.8799) = −8.25 while P₁₅⁽⁶⁾ there is ≈ 4e8).
+            let b0 = basis_with_derivatives(order, 6, x);
+            let bp = basis_with_derivatives(order, 6, x + h);
+            let bm = basis_with_derivatives(order, 6, x - h);
             for k in 0..4 {
                 for n in 0..=order {
                     let fd = (bp[k][n] - bm[k][n]) / (2.0 * h);
-                    let scale = 1.0 + b0[k + 1][n].abs();
-                    prop_assert!((fd - b0[k + 1][n]).abs() / scale < 1e-4,
-                        "k={} n={} fd={} exact={}", k, n, fd, b0[k + 1][n]);
+                    let truncation = h * h / 6.0 * b0[k + 3][n].abs();
+                    let rounding = 1e-15 * (1.0 + b0[k][n].abs()) / h;
+                    let tol = 1e-6 * (1.0 + b0[k + 1][n].abs()) + 2.0 * (truncation + rounding);
+                    prop_assert!((fd - b0[k + 1][n]).abs() < tol,
+                        "k={} n={} fd={} exact={} tol={}", k, n, fd, b0[k + 1][n], tol);
                 }
             }
         }
