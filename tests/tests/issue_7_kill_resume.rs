@@ -234,7 +234,13 @@ fn issue_7_sigterm_parks_finishes_the_bag_and_writes_a_partial_report() {
         .trim()
         .parse()
         .expect("count");
-    assert!(n > 1000, "rosbags saw only {n} messages");
+    // Every message robofly's reader finds, and at least a condition's worth of batches.
+    let ours = robofly::record::BagReader::open(out.join("bag"))
+        .expect("open")
+        .messages()
+        .count() as u64;
+    assert_eq!(n, ours, "rosbags and robofly count different messages");
+    assert!(n > 100, "rosbags saw only {n} messages");
 }
 
 unsafe extern "C" {
