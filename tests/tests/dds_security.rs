@@ -191,13 +191,16 @@ fn only_the_authorised_controller_moves_a_secure_rig() {
         // The monitor's reader matching the rig's writer (reader side, above) does not mean
         // the rig's writer has matched it yet: with security the two sides finish the
         // handshake at different times. Its data arriving is the proof, so the controller
-        // streams segments (each its own, deterministic) until the monitor has some — at
-        // most a few.
+        // streams segments (each its own, deterministic) until the monitor has some. How
+        // long the handshake takes is the middleware's (seconds on a loaded machine); 60 s
+        // without any is a failure.
         let (mut chunks, mut samples, mut segments, mut monitor_batches) = (0, 0, 0u32, 0);
+        let since = std::time::Instant::now();
         while monitor_batches == 0 {
             assert!(
-                segments < 5,
-                "the monitor got no wrench batch in {segments} segments"
+                since.elapsed() < std::time::Duration::from_secs(60),
+                "the monitor got no wrench batch in {segments} segments ({:?})",
+                since.elapsed()
             );
             let seg = Segment {
                 index: segments,
@@ -315,9 +318,13 @@ fn the_monitor_reads_wrench_but_cannot_publish_setpoints() {
             let mut bag = BagWriter::create(bag_dir.path().join("bag")).unwrap();
             controller::stream::add_recorded_topics(&mut bag, &topics::Topics::default()).unwrap();
             // As in the test above: segments until the rig's writer has matched the monitor
-            // too and its samples arrive (at most a few).
+            // too and its samples arrive (within 60 s).
             let mut w = None;
-            for k in 0..5u32 {
+            let since = std::time::Instant::now();
+            for k in 0.. {
+                if since.elapsed() > std::time::Duration::from_secs(60) {
+                    break;
+                }
                 let seg = Segment {
                     index: k,
                     seed: 5,
@@ -334,7 +341,7 @@ fn the_monitor_reads_wrench_but_cannot_publish_setpoints() {
                 }
             }
             bag.finish().unwrap();
-            let w = w.expect("no wrench at the monitor in 5 segments");
+            let w = w.expect("no wrench at the monitor within 60 s of segments");
             assert_eq!(w.header.frame_id, topics::SENSOR_FRAME);
             let _ = rig.stop();
         },

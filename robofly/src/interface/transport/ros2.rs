@@ -170,13 +170,38 @@ impl Ros2Transport {
         let spinner = node
             .spinner()
             .map_err(|e| create_err("spinner", node_name, e))?;
+        // The spinner creates its readers (ROS discovery info, /clock) in its first poll.
+        // With DDS Security that must not overlap the caller creating its endpoints: RustDDS
+        // takes the participant lock and then the security plugins' in `create_topic`, and the
+        // plugins' and then the participant's in `create_datareader` — two threads doing both
+        // at once deadlock. So this returns only once that first poll is done.
+        let (started_tx, started_rx) = std::sync::mpsc::channel::<()>();
         let handle = std::thread::Builder::new()
             .name(format!("ros2-spin-{node_name}"))
             .spawn(move || {
+                let mut spin = Box::pin(spinner.spin());
+                let mut started = Some(started_tx);
+                let first_poll_reported = futures::future::poll_fn(move |cx| {
+                    let r = std::future::Future::poll(spin.as_mut(), cx);
+                    if let Some(tx) = started.take() {
+                        let _ = tx.send(());
+                    }
+                    r
+                });
                 // The spinner returns when the node is dropped.
-                let _ = futures::executor::block_on(spinner.spin());
+                let _ = futures::executor::block_on(first_poll_reported);
             })
             .map_err(|e| create_err("spinner thread", node_name, e))?;
+        if started_rx
+            .recv_timeout(std::time::Duration::from_secs(30))
+            .is_err()
+        {
+            return Err(create_err(
+                "spinner",
+                node_name,
+                "the node's spinner did not start within 30 s",
+            ));
+        }
         Ok(Ros2Transport {
             net,
             security: security.cloned(),
