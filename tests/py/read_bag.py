@@ -13,6 +13,22 @@ import sys
 from pathlib import Path
 
 
+def batch_samples(msg):
+    """The samples of a robofly_msgs/WrenchBatch in either form, decoded here on our own: the
+    force/torque arrays, or the gauge form's C · (code · lsb − tare) (msg/.../WrenchBatch.msg)."""
+    codes = list(msg.gauge_code) if hasattr(msg, "gauge_code") else []
+    if not codes:
+        return [[f.x, f.y, f.z, q.x, q.y, q.z] for f, q in zip(msg.force, msg.torque)]
+    c = [float(v) for v in msg.calibration]
+    tare = [float(v) for v in msg.gauge_tare_v]
+    lsb = float(msg.gauge_lsb_v)
+    out = []
+    for k in range(len(codes) // 6):
+        g = [int(codes[6 * k + j]) * lsb - tare[j] for j in range(6)]
+        out.append([sum(c[6 * i + j] * g[j] for j in range(6)) for i in range(6)])
+    return out
+
+
 def with_rosbags(path):
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore, get_types_from_msg
@@ -46,9 +62,9 @@ def with_rosbags(path):
                                       w.torque.x, w.torque.y, w.torque.z])
             elif c.topic == "/robofly/wrench_batch":
                 t0 = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
-                for k, (f, q) in enumerate(zip(msg.force, msg.torque)):
-                    out["batch"].append([int(msg.first_index) + k, t0 + k * int(msg.sample_period_ns),
-                                         f.x, f.y, f.z, q.x, q.y, q.z])
+                for k, w in enumerate(batch_samples(msg)):
+                    out["batch"].append([int(msg.first_index) + k, t0 + k * int(msg.sample_period_ns)]
+                                        + w)
             elif c.topic == "/robofly/joint_setpoints":
                 out["chunks"] += 1
                 out["setpoints"] += len(msg.points)

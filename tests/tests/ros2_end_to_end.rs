@@ -252,9 +252,17 @@ fn check(r: &Run) {
         );
         let batch = v["rosbags"]["batch"].as_array().unwrap();
         assert_eq!(batch.len(), recorded.len());
+        // The gauge form decoded independently (Python, its own summation): the rig's
+        // samples to rounding.
         for row in batch {
             let ns = row[1].as_i64().unwrap();
-            assert_eq!(row[2].as_f64().unwrap(), recorded[&ns][0]);
+            for (j, want) in recorded[&ns].iter().enumerate() {
+                let got = row[2 + j].as_f64().unwrap();
+                assert!(
+                    (got - want).abs() <= 1e-12 * (1.0 + want.abs()),
+                    "{ns} ns component {j}: {got} vs {want}"
+                );
+            }
         }
     }
 }

@@ -38,6 +38,9 @@ fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
                 rig: "rig.toml".into(),
                 // The ideal rig's truth has no weight: nothing to subtract.
                 static_load: "none".into(),
+                // One setpoint per rig step, as `rig_qs_of_quantised_motion` rebuilds the
+                // commands (the 100 Hz default's spline is tested in robofly::controller).
+                control_rate_hz: 1000.0,
                 ..SweepConfig::default()
             };
             let sweep_file = tmp.path().join("sweep.toml");
