@@ -17,51 +17,20 @@
 //! rig, the sweeps and `robofly keystore` are further re-executions of this test binary in a
 //! role (`ROBOFLY_WIRE_ROLE`).
 
+mod role_support;
 use std::io::Read as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use clap::Parser as _;
 use robofly::wire::{
     Header, JOINT_NAMES, JointStateBatch, JointTrajectory, RosMessage, Time, WrenchBatch, encode,
 };
+use role_support::{repo, run_role, short_sweep};
 
 const ROLE: &str = "ROBOFLY_WIRE_ROLE";
 const TEST: &str = "setpoints_and_wrench_are_encrypted_on_the_wire";
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-/// The baseline, `fz_up` at full strength and the baseline again, 3 wingbeats each.
-fn sweep_file(dir: &Path) -> PathBuf {
-    let rig = repo().join("config/rig/robofly.toml");
-    let text = format!(
-        "name = \"wire\"\nmaneuvers = [\"fz_up\"]\nfractions = [1.0]\nwingbeats = 3\n\
-         discard = 1\nblend_s = 1.0\nblend_out_s = 1.0\nrig = {:?}\n",
-        rig.display().to_string()
-    );
-    let p = dir.join("wire.toml");
-    std::fs::write(&p, text).expect("write sweep");
-    p
-}
-
-/// Runs `robofly ARGS…` in this process, as `main` would, and exits with its code.
-fn run_role(args: &str) -> ! {
-    let argv = std::iter::once("robofly").chain(args.split('\t'));
-    let cli = robofly::cli::Cli::parse_from(argv);
-    let code = match robofly::commands::run(cli.command) {
-        Ok(()) => 0,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            e.downcast_ref::<robofly::commands::sweep::SweepFailure>()
-                .map_or(1, |f| i32::from(f.exit_code()))
-        }
-    };
-    std::process::exit(code);
-}
 
 /// This test binary re-executed (in the current network namespace) as `robofly ARGS…`.
 fn spawn_role(args: &[&str]) -> Child {
@@ -433,7 +402,7 @@ fn setpoints_and_wrench_are_encrypted_on_the_wire() {
         governance.contains("<data_protection_kind>ENCRYPT</data_protection_kind>"),
         "the default keystore encrypts payloads:\n{governance}"
     );
-    let sweep = sweep_file(tmp.path());
+    let sweep = short_sweep(tmp.path(), "wire", &["fz_up"], 1.0);
 
     let (plain, open) = run(tmp.path(), &sweep, &[], "plain");
     let (secret, sealed) = run(

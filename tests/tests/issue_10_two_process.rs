@@ -9,46 +9,14 @@
 //! rigs and the external sweeps are further re-executions of this test binary in a role
 //! (`ROBOFLY_TWO_PROCESS_ROLE`), i.e. separate processes with their own DDS participants.
 
+mod role_support;
 use std::io::Read as _;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 
-use clap::Parser as _;
+use role_support::{repo, run_role, short_sweep};
 
 const ROLE: &str = "ROBOFLY_TWO_PROCESS_ROLE";
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-/// A short sweep: the baseline, `maneuvers` at full strength and the baseline again, 3
-/// wingbeats each.
-fn sweep_file(dir: &Path, name: &str, maneuvers: &str) -> PathBuf {
-    let rig = repo().join("config/rig/robofly.toml");
-    let text = format!(
-        "name = {name:?}\nmaneuvers = [{maneuvers}]\nfractions = [1.0]\nwingbeats = 3\n\
-         discard = 1\nblend_s = 1.0\nblend_out_s = 1.0\nrig = {:?}\n",
-        rig.display().to_string()
-    );
-    let p = dir.join(format!("{name}.toml"));
-    std::fs::write(&p, text).expect("write sweep");
-    p
-}
-
-/// Runs `robofly ARGS…` in this process, as `main` would, and exits with its code.
-fn run_role(args: &str) -> ! {
-    let argv = std::iter::once("robofly").chain(args.split('\t'));
-    let cli = robofly::cli::Cli::parse_from(argv);
-    let code = match robofly::commands::run(cli.command) {
-        Ok(()) => 0,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            e.downcast_ref::<robofly::commands::sweep::SweepFailure>()
-                .map_or(1, |f| i32::from(f.exit_code()))
-        }
-    };
-    std::process::exit(code);
-}
 
 /// This test binary re-executed (in the current network namespace) as `robofly ARGS…`.
 fn spawn_role(test: &str, args: &[&str]) -> Child {
@@ -185,7 +153,7 @@ fn external_rig_process_gives_the_in_process_results() {
         return;
     }
     let tmp = tempfile::tempdir().expect("tempdir");
-    let sweep = sweep_file(tmp.path(), "two", "\"fz_up\"");
+    let sweep = short_sweep(tmp.path(), "two", &["fz_up"], 1.0);
     in_process_sweep(&sweep, &tmp.path().join("in"));
 
     let rig = spawn_rig(TEST, "/robofly");
@@ -216,8 +184,8 @@ fn two_namespaced_rigs_side_by_side() {
     }
     let tmp = tempfile::tempdir().expect("tempdir");
     let sweeps = [
-        ("/rig_a", sweep_file(tmp.path(), "a", "\"fz_up\"")),
-        ("/rig_b", sweep_file(tmp.path(), "b", "\"mz\"")),
+        ("/rig_a", short_sweep(tmp.path(), "a", &["fz_up"], 1.0)),
+        ("/rig_b", short_sweep(tmp.path(), "b", &["mz"], 1.0)),
     ];
     let rigs: Vec<Child> = sweeps.iter().map(|(ns, _)| spawn_rig(TEST, ns)).collect();
     let runs: Vec<(Child, PathBuf)> = sweeps
@@ -271,8 +239,12 @@ fn two_rigs_named_by_ros_args_side_by_side() {
     let config = repo().join("config/rig/robofly.toml").display().to_string();
     // `-r __ns:=` as rclcpp takes it; the second rig's node is renamed too.
     let setups = [
-        ("/a", "rig", sweep_file(tmp.path(), "a", "\"fz_up\"")),
-        ("/b", "right_rig", sweep_file(tmp.path(), "b", "\"mz\"")),
+        ("/a", "rig", short_sweep(tmp.path(), "a", &["fz_up"], 1.0)),
+        (
+            "/b",
+            "right_rig",
+            short_sweep(tmp.path(), "b", &["mz"], 1.0),
+        ),
     ];
     let rigs: Vec<Child> = setups
         .iter()
@@ -364,7 +336,7 @@ fn two_rigs_named_by_ros_args_side_by_side() {
 #[test]
 fn ros_args_that_contradict_the_clock_or_are_unknown_are_errors() {
     let run = |args: &[&str]| {
-        let cli = robofly::cli::Cli::try_parse_from(
+        let cli = <robofly::cli::Cli as clap::Parser>::try_parse_from(
             std::iter::once("robofly").chain(args.iter().copied()),
         )
         .expect("parses");
@@ -441,7 +413,7 @@ fn a_bag_recorded_beside_the_sweep_is_reported_from_the_schedule() {
         return;
     }
     let tmp = tempfile::tempdir().expect("tempdir");
-    let sweep = sweep_file(tmp.path(), "beside", "\"mz\"");
+    let sweep = short_sweep(tmp.path(), "beside", &["mz"], 1.0);
     let rig = spawn_rig(TEST, "/robofly");
     let bag = tmp.path().join("recorded");
     let mut recorder = spawn_role(TEST, &["record", "--out", &bag.display().to_string()]);

@@ -9,9 +9,11 @@
 //! The sweep runs in a child process (this test binary re-executed in a private network
 //! namespace with only `lo`), which is what gets killed.
 
+mod role_support;
 mod ros2_support;
 
 use robofly::cli::SweepArgs;
+use role_support::short_sweep;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -19,23 +21,6 @@ use std::time::{Duration, Instant};
 
 /// In the child: `<sweep file>\t<out dir or empty>\t<resume dir or empty>`.
 const CHILD_ENV: &str = "ROBOFLY_SWEEP_CHILD";
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-/// A short sweep: the baseline, three maneuvers and the baseline again, 3 wingbeats each.
-fn sweep_file(dir: &Path) -> PathBuf {
-    let rig = repo().join("config/rig/robofly.toml");
-    let text = format!(
-        "name = \"kill\"\nmaneuvers = [\"fz_up\", \"mz\", \"fx_back\"]\nfractions = [0.5]\n\
-         wingbeats = 3\ndiscard = 1\nblend_s = 1.0\nblend_out_s = 1.0\nrig = {:?}\n",
-        rig.display().to_string()
-    );
-    let p = dir.join("sweep.toml");
-    std::fs::write(&p, text).expect("write sweep");
-    p
-}
 
 /// Runs the sweep of `CHILD_ENV` in this process (inside the namespace) and exits with the
 /// command's exit code, as `main` would.
@@ -154,7 +139,7 @@ fn issue_7_kill_9_then_resume_equals_an_uninterrupted_run() {
     }
     const TEST: &str = "issue_7_kill_9_then_resume_equals_an_uninterrupted_run";
     let tmp = tempfile::tempdir().expect("tempdir");
-    let sweep = sweep_file(tmp.path());
+    let sweep = short_sweep(tmp.path(), "kill", &["fz_up", "mz", "fx_back"], 0.5);
     let whole = tmp.path().join("whole");
     assert_eq!(run_to_end(TEST, &sweep, Some(&whole), None), 0);
 
@@ -204,7 +189,7 @@ fn issue_7_sigterm_parks_finishes_the_bag_and_writes_a_partial_report() {
     }
     const TEST: &str = "issue_7_sigterm_parks_finishes_the_bag_and_writes_a_partial_report";
     let tmp = tempfile::tempdir().expect("tempdir");
-    let sweep = sweep_file(tmp.path());
+    let sweep = short_sweep(tmp.path(), "kill", &["fz_up", "mz", "fx_back"], 0.5);
     let out = tmp.path().join("out");
     let mut child = spawn(TEST, &sweep, Some(&out), None);
     let _ = wait_for_conditions(&mut child, 1);

@@ -15,35 +15,16 @@
 //! inside it. `robofly` there is this test binary re-executed in a role (a small wrapper script
 //! on PATH), so no separately built binary is needed.
 
+mod role_support;
 mod ros2_support;
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use clap::Parser as _;
+use role_support::{repo, run_role};
 
 const ROLE: &str = "ROBOFLY_WITH_RIG_ROLE";
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-/// Runs `robofly ARGS…` in this process, as `main` would, and exits with its code.
-fn run_role(args: &str) -> ! {
-    let args = args.strip_suffix('\t').unwrap_or(args);
-    let argv = std::iter::once("robofly").chain(args.split('\t'));
-    let cli = robofly::cli::Cli::parse_from(argv);
-    let code = match robofly::commands::run(cli.command) {
-        Ok(()) => 0,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            e.downcast_ref::<robofly::commands::sweep::SweepFailure>()
-                .map_or(1, |f| i32::from(f.exit_code()))
-        }
-    };
-    std::process::exit(code);
-}
 
 /// A directory with a `robofly` program that is this test binary in the role `test`.
 fn robofly_on_path(dir: &Path, test: &str) -> PathBuf {

@@ -159,25 +159,32 @@ mod tests {
         let wb = kinematics::fit::periodic_closure(&kinematics::seed::global_wingbeat()).unwrap();
         let src = WingbeatTrajectory::new(&wb, 0.26);
         let map = LinearMotorMap::default();
-        let knots = plan(&src, SafetyLimits::default(), &map, 100.0, 2.0 / 0.26).unwrap();
         let ns = |k: usize| k as i64 * 10_000_000;
-        let (mut worst_p, mut worst_v) = (0.0f64, 0.0f64);
-        for k in 0..knots.len() - 1 {
-            for step in 0..10i64 {
-                let t = ns(k) + step * 1_000_000;
-                let got = interpolate(
-                    Spline::Quintic,
-                    (ns(k), &knots[k].0),
-                    (ns(k + 1), &knots[k + 1].0),
-                    t,
-                );
-                let want = src.sample(t as f64 * 1e-9);
-                for j in 0..JOINTS {
-                    worst_p = worst_p.max((got.position[j] - want.position[j]).abs());
-                    worst_v = worst_v.max((got.velocity[j] - want.velocity[j]).abs());
+        // The largest |executed − planned| position per joint, and rate over all joints, at
+        // the 1 ms steps of `duration_s` of `src` planned at 100 Hz.
+        let spline_error = |src: &WingbeatTrajectory, duration_s: f64| {
+            let knots = plan(src, SafetyLimits::default(), &map, 100.0, duration_s).unwrap();
+            let (mut p, mut v) = ([0.0f64; JOINTS], 0.0f64);
+            for k in 0..knots.len() - 1 {
+                for step in 0..10i64 {
+                    let t = ns(k) + step * 1_000_000;
+                    let got = interpolate(
+                        Spline::Quintic,
+                        (ns(k), &knots[k].0),
+                        (ns(k + 1), &knots[k + 1].0),
+                        t,
+                    );
+                    let want = src.sample(t as f64 * 1e-9);
+                    for (j, pj) in p.iter_mut().enumerate() {
+                        *pj = pj.max((got.position[j] - want.position[j]).abs());
+                        v = v.max((got.velocity[j] - want.velocity[j]).abs());
+                    }
                 }
             }
-        }
+            (knots, p, v)
+        };
+        let (knots, p, worst_v) = spline_error(&src, 2.0 / 0.26);
+        let worst_p = p.iter().copied().fold(0.0, f64::max);
         // One microstep of the stroke stepper is 2π/6400 ≈ 9.8e-4 rad; the servos' deadband
         // (2 µs of pulse) ≈ 3e-3 rad.
         assert!(worst_p < 5e-9, "position error {worst_p:e} rad");
@@ -185,22 +192,7 @@ mod tests {
         // The seed's wingbeat as printed (not closed) steps by ≈ 1 mrad in η at its stroke
         // boundaries (docs/seed-data.md): the spline bridges that within one interval.
         let raw = kinematics::seed::global_wingbeat();
-        let raw_src = WingbeatTrajectory::new(&raw, 0.26);
-        let raw_knots = plan(&raw_src, SafetyLimits::default(), &map, 100.0, 1.0 / 0.26).unwrap();
-        let mut raw_worst = 0.0f64;
-        for k in 0..raw_knots.len() - 1 {
-            for step in 0..10i64 {
-                let t = ns(k) + step * 1_000_000;
-                let got = interpolate(
-                    Spline::Quintic,
-                    (ns(k), &raw_knots[k].0),
-                    (ns(k + 1), &raw_knots[k + 1].0),
-                    t,
-                );
-                let want = raw_src.sample(t as f64 * 1e-9);
-                raw_worst = raw_worst.max((got.position[2] - want.position[2]).abs());
-            }
-        }
+        let raw_worst = spline_error(&WingbeatTrajectory::new(&raw, 0.26), 1.0 / 0.26).1[2];
         assert!(raw_worst > 1e-4 && raw_worst < 1.2e-3, "{raw_worst:e}");
         // And the spline is not trivially exact: linear interpolation between the same points
         // is off by far more.

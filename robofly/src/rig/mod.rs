@@ -41,6 +41,14 @@ pub struct RigSample {
     pub gauge_tare_v: [f64; 6],
 }
 
+impl RigSample {
+    /// Force and torque as `[Fx, Fy, Fz, Tx, Ty, Tz]` (sensor frame, N, N·m).
+    pub fn wrench(&self) -> [f64; 6] {
+        let (f, q) = (self.force, self.torque);
+        [f[0], f[1], f[2], q[0], q[1], q[2]]
+    }
+}
+
 /// The physics of the rig: the simulator or the hardware driver.
 pub trait RigBackend: Send {
     /// Advance by `dt_s` (s) following `setpoint` and return the measurements at the end.

@@ -242,14 +242,7 @@ mod tests {
                 Some(code) => {
                     with += 1;
                     let w = crate::wire::gauge_wrench(&c, lsb, &s.gauge_tare_v, &code);
-                    let got = [
-                        s.force[0],
-                        s.force[1],
-                        s.force[2],
-                        s.torque[0],
-                        s.torque[1],
-                        s.torque[2],
-                    ];
+                    let got = s.wrench();
                     assert_eq!(w.map(f64::to_bits), got.map(f64::to_bits), "step {k}");
                 }
                 None => without += 1,

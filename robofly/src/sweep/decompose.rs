@@ -18,8 +18,8 @@ use serde::Serialize;
 use super::{Recorded, SweepPlan};
 use crate::analysis::{self, ConditionResult, SensorToStroke};
 use crate::controller::RigMotorMap;
+use crate::rig::RigNodeConfig;
 use crate::rig::sim_backend::SimRigBackend;
-use crate::rig::{RigNodeConfig, RigSample};
 use kinematics::nondim::NondimScales;
 use kinematics::quasi_steady::Loads;
 use sim_rig::loads::LoadParts;
@@ -62,17 +62,6 @@ pub struct Replayed {
 fn wrench6(w: &rig_model::geometry::Wrench) -> [f64; 6] {
     [
         w.force.x, w.force.y, w.force.z, w.moment.x, w.moment.y, w.moment.z,
-    ]
-}
-
-fn sample6(s: &RigSample) -> [f64; 6] {
-    [
-        s.force[0],
-        s.force[1],
-        s.force[2],
-        s.torque[0],
-        s.torque[1],
-        s.torque[2],
     ]
 }
 
@@ -137,7 +126,7 @@ pub fn replay(
             .binary_search_by_key(&t, |r| r.t_ns)
             .ok()
             .is_some_and(|j| {
-                let r = sample6(&sample);
+                let r = sample.wrench();
                 recorded[j]
                     .wrench
                     .iter()

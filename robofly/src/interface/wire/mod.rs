@@ -293,17 +293,8 @@ mod tests {
     #[test]
     fn a_wrench_batch_of_the_older_layout_is_read() {
         // The layout without the gauge-form fields, as older recordings hold it.
-        #[derive(serde::Serialize)]
-        struct V1 {
-            header: Header,
-            sample_period_ns: u32,
-            first_index: u64,
-            force: Vec<Vector3>,
-            torque: Vec<Vector3>,
-            flags: Vec<u8>,
-        }
         let (ft, _) = gauge_batch(3);
-        let v1 = V1 {
+        let v1 = msgs::WrenchBatchV1 {
             header: ft.header.clone(),
             sample_period_ns: ft.sample_period_ns,
             first_index: ft.first_index,

@@ -449,14 +449,14 @@ impl WrenchBatch {
 }
 
 /// The layout of `WrenchBatch` before the gauge form: what older recordings hold.
-#[derive(Debug, Clone, Deserialize)]
-struct WrenchBatchV1 {
-    header: Header,
-    sample_period_ns: u32,
-    first_index: u64,
-    force: Vec<Vector3>,
-    torque: Vec<Vector3>,
-    flags: Vec<u8>,
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub(crate) struct WrenchBatchV1 {
+    pub(crate) header: Header,
+    pub(crate) sample_period_ns: u32,
+    pub(crate) first_index: u64,
+    pub(crate) force: Vec<Vector3>,
+    pub(crate) torque: Vec<Vector3>,
+    pub(crate) flags: Vec<u8>,
 }
 
 /// Decode a serialized `WrenchBatch` (encapsulation header + CDR), also of the layout older
