@@ -20,6 +20,7 @@ pub mod cli;
 pub mod commands;
 pub mod controller;
 pub mod interface;
+pub mod logging;
 pub mod netns;
 pub mod record;
 pub mod report;

@@ -8,12 +8,7 @@ fn main() -> ExitCode {
     // SAFETY: the first statement of `main`: no other thread exists yet.
     unsafe { robofly::transport::ros2::set_ros_distro_before_threads() };
     let cli = robofly::cli::Cli::parse();
-    let filter = tracing_subscriber::EnvFilter::try_new(&cli.log)
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
-    tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .init();
+    robofly::logging::init(&cli.log);
     match robofly::commands::run(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {

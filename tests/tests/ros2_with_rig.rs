@@ -385,7 +385,14 @@ fn a_lock_step_rig_with_an_external_sweep_and_a_sim_time_node() {
 
         let counts = topic_counts(&tmp.path().join("bag"));
         assert_eq!(counts.get("/tf_static"), Some(&1), "{counts:?}");
-        assert!(counts["/robofly/wrench_batch"] > 100, "{counts:?}");
+        // At least one batch per LOCK_STEP_BATCH samples of the rig time /clock spanned
+        // (partial batches, published when the rig waits, only add to it).
+        let batch_ns = robofly::rig::node::LOCK_STEP_BATCH as f64 * 1e6;
+        let at_least = (span / batch_ns).floor() as u64;
+        assert!(
+            at_least >= 10 && counts["/robofly/wrench_batch"] >= at_least,
+            "{at_least} {counts:?}"
+        );
     });
 }
 

@@ -32,12 +32,23 @@ fn maneuver<T: Transport + 'static>(
     rig_t: T,
     ctl_t: T,
 ) -> (RigReport, SegmentReport, Vec<controller::PlannedPoint>) {
+    maneuver_with_batch(rig_t, ctl_t, RigNodeConfig::default().batch)
+}
+
+/// [`maneuver`] with `batch` samples per rig batch (the controller's look-ahead is the
+/// default 0.2 s).
+fn maneuver_with_batch<T: Transport + 'static>(
+    rig_t: T,
+    ctl_t: T,
+    batch: usize,
+) -> (RigReport, SegmentReport, Vec<controller::PlannedPoint>) {
     let rig = RigThread::spawn(
         rig_t,
         sim(),
         RigNodeConfig {
             mode: ClockMode::LockStep,
             keep_samples: true,
+            batch,
             ..Default::default()
         },
     );
@@ -125,6 +136,21 @@ fn transport_rig_lockstep_memory() {
         assert_eq!(t, report.start_ns + k as i64 * DT_NS);
         assert_eq!(s.commanded, sp.position, "setpoint {k}");
     }
+}
+
+#[test]
+fn a_lock_step_rig_with_batches_longer_than_the_look_ahead_does_not_wait_for_itself() {
+    // 500-sample batches (0.5 s) against a controller that sends setpoints only 0.2 s ahead
+    // of the newest sample it has seen: the rig runs out of setpoints inside a batch, and
+    // publishes it then — before, it waited for setpoints that waited for its batch, until
+    // the controller's rig timeout.
+    let bus = MemoryBus::new();
+    let batch = robofly::rig::node::LOCK_STEP_BATCH;
+    assert!(batch as f64 * 1e-3 > StreamConfig::default().lookahead_s);
+    let (rig, report, plan) =
+        maneuver_with_batch(MemoryTransport::on(&bus), MemoryTransport::on(&bus), batch);
+    assert_eq!(rig.underruns, 0);
+    assert_eq!(report.batch_samples as usize, plan.len());
 }
 
 #[test]

@@ -10,9 +10,14 @@ use std::collections::BTreeSet;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration as StdDuration, Instant};
 
-/// Points per chunk of a sweep (100 ms at 1 kHz): a lock-step rig is clocked by the data path,
-/// where the cost is per message; with the default look-ahead two chunks are in flight.
+/// Points per chunk of a sweep (1 s at the default 100 Hz): a lock-step rig is clocked by the
+/// data path, where the cost is per message.
 pub const LOCK_STEP_CHUNK: usize = 100;
+
+/// Look-ahead of a sweep against a lock-step rig (s of rig time): more than a rig batch
+/// ([`crate::rig::node::LOCK_STEP_BATCH`], 0.5 s) plus a chunk, so that the rig never has to
+/// wait for setpoints in the middle of a batch (it would then publish a partial one).
+pub const LOCK_STEP_LOOKAHEAD_S: f64 = 2.0;
 
 /// Streaming parameters.
 #[derive(Debug, Clone, PartialEq)]

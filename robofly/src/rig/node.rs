@@ -206,9 +206,11 @@ impl Motion {
 }
 
 /// Samples per batch of a lock-step rig (the sweep's built-in rig, `robofly rig --lock-step`):
-/// 100 ms at 1 kHz. Nothing waits on the batch latency in lock-step; a tenth of the messages
-/// roughly halves a sweep's wall time (docs/benchmarks.md).
-pub const LOCK_STEP_BATCH: usize = 100;
+/// 500 ms at 1 kHz (a joint-state batch of 24 kB, one datagram on the loopback). Nothing
+/// waits on the batch latency in lock-step: the cost of the loop is per message
+/// (docs/benchmarks.md). A lock-step rig that has to wait for setpoints publishes its partial
+/// batch first, so that a controller with a shorter look-ahead sees its progress.
+pub const LOCK_STEP_BATCH: usize = 500;
 
 /// Rig time between two `/joint_states` messages (the newest state, for viewers) (ns): 100 Hz,
 /// independent of the batch size.
@@ -321,6 +323,8 @@ pub struct RigNode<'b, B: RigBackend> {
     /// Whether a reader of the per-sample wrench topic is matched (probed every
     /// [`LIVE_PROBE_BATCHES`] batches): without one, per-sample messages are not sent.
     wrench_live: bool,
+    /// Whether a reader of `/joint_states` is matched (probed with `wrench_live`).
+    joint_states_live: bool,
     batches_since_probe: u32,
     outbox: Vec<Outgoing>,
     now_ns: i64,
@@ -414,6 +418,7 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
                 ..Default::default()
             },
             wrench_live: false,
+            joint_states_live: false,
             batches_since_probe: LIVE_PROBE_BATCHES,
             outbox: Vec::new(),
             now_ns: t0,
@@ -455,9 +460,22 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
             {
                 break;
             }
-            self.receive()?;
-            // Services are polled every 16 steps while the rig runs, and on every wait.
-            if self.report.steps % 16 == 0 {
+            // Each poll of a subscriber or service costs a system call of the transport. A
+            // real-time rig polls setpoints every step and services every 16; a lock-step
+            // rig, which waits for what it needs, polls setpoints once per batch or when the
+            // look-ahead buffer does not reach the next step, and services once per batch.
+            // When a chunk arrives has no effect on a lock-step rig's samples: it runs no step
+            // without the setpoints that step needs.
+            let poll_every = if self.lockstep() {
+                (self.cfg.batch as u64).max(16)
+            } else {
+                1
+            };
+            let target = self.now_ns + self.dt_ns;
+            if self.report.steps % poll_every == 0 || !self.buffer.covers(target) {
+                self.receive()?;
+            }
+            if self.report.steps % poll_every.max(16) == 0 {
                 self.serve()?;
             }
             let next = if self.flush_outbox()? {
@@ -469,6 +487,13 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
             match next {
                 Some(sp) => self.advance(sp)?,
                 None => {
+                    if self.lockstep() && !self.batch.force.is_empty() {
+                        // Waiting: what was measured goes out now. A controller sends more
+                        // setpoints once it sees the rig's progress; a batch held back until
+                        // it is full would wait for setpoints that wait for it.
+                        self.flush_batch_quiet();
+                        self.flush_outbox()?;
+                    }
                     self.wait_for_input()?;
                     self.serve()?;
                 }
@@ -954,8 +979,9 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
         if self.batch.force.len() >= self.cfg.batch {
             self.flush_batch_quiet();
         }
-        if self.now_ns >= self.next_joint_states_ns {
-            // The newest state for viewers, after the batch that holds it (if it was sent).
+        if self.joint_states_live && self.now_ns >= self.next_joint_states_ns {
+            // The newest state for viewers, after the batch that holds it (if it was sent);
+            // not sent while nobody reads it.
             self.next_joint_states_ns = self.now_ns + JOINT_STATES_PERIOD_NS;
             self.outbox.push(Outgoing::Joints(JointState {
                 header: Header {
@@ -1036,6 +1062,7 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
             if self.batches_since_probe >= LIVE_PROBE_BATCHES {
                 self.batches_since_probe = 0;
                 self.wrench_live = self.io.wrench.matched() > 0;
+                self.joint_states_live = self.io.joints.matched() > 0;
             }
             // A batch marks progress: the diagnostics after it tell the state at that time.
             if self.motion != Motion::Tracking {

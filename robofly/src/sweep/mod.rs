@@ -643,6 +643,7 @@ impl SweepRun {
             topics: self.topics.clone(),
             use_sim_time: self.use_sim_time,
             chunk: crate::controller::stream::LOCK_STEP_CHUNK,
+            lookahead_s: crate::controller::stream::LOCK_STEP_LOOKAHEAD_S,
             ..StreamConfig::default()
         };
         let result = match kind {

@@ -1,0 +1,123 @@
+//! The command line's log output: an `EnvFilter` (`--log`) on standard error, without the one
+//! `ros2_client` error that is no error.
+//!
+//! `ros2_client` 0.12 logs `get_subscription_count: Publisher … not known to node` (and the
+//! subscriber twin) at ERROR level whenever a match count is asked for an endpoint whose first
+//! match its spinner has not processed yet. Discovery (which [`crate::transport::ros2`] checks
+//! first) can already list the remote endpoint at that moment; the count is then 0, which is
+//! the answer, and the caller asks again. Only these two messages of the target
+//! `ros2_client::node` are dropped; everything else passes.
+
+use tracing::field::{Field, Visit};
+use tracing::{Event, Subscriber};
+use tracing_subscriber::layer::{Context, Layer, SubscriberExt};
+use tracing_subscriber::util::SubscriberInitExt;
+
+/// Drops `ros2_client::node`'s "… not known to node." match-count errors.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct BenignRos2Errors;
+
+/// Whether `message` of `target` is one of the benign match-count messages.
+pub fn is_benign(target: &str, message: &str) -> bool {
+    target == "ros2_client::node"
+        && (message.starts_with("get_subscription_count:")
+            || message.starts_with("get_publisher_count:"))
+        && message.ends_with("not known to node.")
+}
+
+struct Message(String);
+impl Visit for Message {
+    fn record_debug(&mut self, field: &Field, value: &dyn std::fmt::Debug) {
+        if field.name() == "message" {
+            self.0 = format!("{value:?}");
+        }
+    }
+    fn record_str(&mut self, field: &Field, value: &str) {
+        if field.name() == "message" {
+            self.0 = value.to_owned();
+        }
+    }
+}
+
+impl<S: Subscriber> Layer<S> for BenignRos2Errors {
+    fn event_enabled(&self, event: &Event<'_>, _ctx: Context<'_, S>) -> bool {
+        let target = event.metadata().target();
+        if target != "ros2_client::node" {
+            return true;
+        }
+        let mut m = Message(String::new());
+        event.record(&mut m);
+        !is_benign(target, &m.0)
+    }
+}
+
+/// Install the global subscriber: `filter` (an `EnvFilter` directive string; `warn` if it
+/// does not parse), formatted to standard error.
+pub fn init(filter: &str) {
+    let filter = tracing_subscriber::EnvFilter::try_new(filter)
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    tracing_subscriber::registry()
+        .with(filter)
+        .with(BenignRos2Errors)
+        .with(tracing_subscriber::fmt::layer().with_writer(std::io::stderr))
+        .init();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::{Arc, Mutex};
+
+    #[test]
+    fn only_the_match_count_messages_are_benign() {
+        let m = "get_subscription_count: Publisher GUID {01} not known to node.";
+        assert!(is_benign("ros2_client::node", m));
+        assert!(is_benign(
+            "ros2_client::node",
+            "get_publisher_count: Subscriber GUID {01} not known to node."
+        ));
+        assert!(!is_benign("ros2_client::pubsub", m));
+        assert!(!is_benign("ros2_client::node", "Spinner failed"));
+        assert!(!is_benign(
+            "ros2_client::node",
+            "get_subscription_count: Publisher GUID {01}"
+        ));
+    }
+
+    /// A writer that keeps what the fmt layer writes.
+    #[derive(Clone, Default)]
+    struct Captured(Arc<Mutex<Vec<u8>>>);
+    impl std::io::Write for Captured {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            self.0.lock().unwrap().extend_from_slice(b);
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn the_layer_drops_the_benign_error_and_keeps_the_others() {
+        let out = Captured::default();
+        let w = out.clone();
+        let sub = tracing_subscriber::registry().with(BenignRos2Errors).with(
+            tracing_subscriber::fmt::layer()
+                .with_ansi(false)
+                .with_writer(move || w.clone()),
+        );
+        tracing::subscriber::with_default(sub, || {
+            tracing::error!(
+                target: "ros2_client::node",
+                "get_publisher_count: Subscriber {} not known to node.",
+                "GUID {0112}"
+            );
+            tracing::error!(target: "ros2_client::node", "Spinner failed: {}", 3);
+            tracing::warn!(target: "robofly", "kept");
+        });
+        let text = String::from_utf8(out.0.lock().unwrap().clone()).unwrap();
+        assert!(!text.contains("not known to node"), "{text}");
+        assert!(text.contains("Spinner failed: 3"), "{text}");
+        assert!(text.contains("kept"), "{text}");
+    }
+}
