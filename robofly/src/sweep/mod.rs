@@ -986,20 +986,35 @@ pub fn report_recorded(
     // side by side, and the built-in rig's replays run beside the window pass on the windows
     // it hands over (a short queue bounds the samples in flight); none depends on another's
     // timing, and each result lands at its window's index.
-    let (replay_tx, replay_rx) = std::sync::mpsc::sync_channel::<(usize, Vec<analysis::Sample>)>(2);
+    // The replays, each as costly as the condition's run, are shared by one worker per core.
+    let workers = replay_workers();
+    let (replay_tx, replay_rx) =
+        std::sync::mpsc::sync_channel::<(usize, Vec<analysis::Sample>)>(workers + 1);
+    // Shared by the workers only: when the last one has ended (even by a panic) the queue is
+    // closed and the window pass stops handing windows over.
+    let replay_rx = std::sync::Arc::new(std::sync::Mutex::new(replay_rx));
     let recorded_ref = &recorded;
     let (tracking, streamed, replays) = std::thread::scope(|scope| {
-        let replayer = scope.spawn(
-            move || -> anyhow::Result<Vec<Option<decompose::Replayed>>> {
-                let mut out: Vec<Option<decompose::Replayed>> = Vec::new();
-                out.resize_with(n, || None);
-                for (k, samples) in replay_rx {
-                    let (i, rec) = &recorded_ref[k];
-                    out[k] = Some(decompose::replay(plan, *i, rec, &samples)?);
-                }
-                Ok(out)
-            },
-        );
+        let replayers: Vec<_> = (0..workers)
+            .map(|_| {
+                let replay_rx = replay_rx.clone();
+                scope.spawn(move || {
+                    let mut out: Vec<(usize, anyhow::Result<decompose::Replayed>)> = Vec::new();
+                    loop {
+                        // A poisoned lock: another worker panicked, which its join reports.
+                        let next = match replay_rx.lock() {
+                            Ok(rx) => rx.recv(),
+                            Err(_) => break,
+                        };
+                        let Ok((k, samples)) = next else { break };
+                        let (i, rec) = &recorded_ref[k];
+                        out.push((k, decompose::replay(plan, *i, rec, &samples)));
+                    }
+                    out
+                })
+            })
+            .collect();
+        drop(replay_rx);
         let tracking = scope.spawn(|| {
             analysis::tracking::track_windows(
                 &bag_dir,
@@ -1019,7 +1034,7 @@ pub fn report_recorded(
                 let (i, rec) = &recorded[k];
                 stats[k] = Some(window_stats(plan, *i, rec, data, model.as_ref())?);
                 if notes.built_in_rig {
-                    // A closed queue means the replayer stopped on an error, reported below.
+                    // A closed queue means the replay workers ended by a panic, reported below.
                     let _ = replay_tx.send((k, data.samples.to_vec()));
                 }
                 let w = crate::report::TraceWindow {
@@ -1042,9 +1057,28 @@ pub fn report_recorded(
         let tracking = tracking
             .join()
             .map_err(|_| anyhow::anyhow!("the tracking analysis panicked"))?;
-        let replays = replayer
-            .join()
-            .map_err(|_| anyhow::anyhow!("the truth-term replay panicked"))?;
+        // Each result at its window's index; of several errors the first window's.
+        let mut replays: Vec<Option<decompose::Replayed>> = Vec::new();
+        replays.resize_with(n, || None);
+        let mut first_error: Option<(usize, anyhow::Error)> = None;
+        for h in replayers {
+            let done = h
+                .join()
+                .map_err(|_| anyhow::anyhow!("the truth-term replay panicked"))?;
+            for (k, r) in done {
+                match r {
+                    Ok(d) => replays[k] = Some(d),
+                    Err(e) if first_error.as_ref().is_none_or(|(j, _)| k < *j) => {
+                        first_error = Some((k, e));
+                    }
+                    Err(_) => {}
+                }
+            }
+        }
+        let replays = match first_error {
+            Some((_, e)) => Err(e),
+            None => Ok(replays),
+        };
         let streamed = streamed?;
         anyhow::Ok((tracking?, streamed, replays?))
     })?;
@@ -1184,6 +1218,12 @@ pub fn report_recorded(
         interrupted: ex.interrupted,
         error: ex.error,
     })
+}
+
+/// Threads that replay conditions for the truth-term decomposition: one per core the
+/// process may use (at most 8).
+fn replay_workers() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get().clamp(1, 8))
 }
 
 /// The joint-state topic a recording carries: the batches a sweep records, or — in a bag of
