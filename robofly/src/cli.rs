@@ -382,8 +382,9 @@ pub struct SweepArgs {
     #[arg(long, hide = true)]
     pub record_only: bool,
     /// Run N rig/controller pairs at once, each on its own participants in its own private
-    /// network namespace: shard k of N in `OUT/shards/k-of-N`, merged into OUT when all are
-    /// done. Results equal a serial run's bit for bit. ROS 2 only.
+    /// network namespace (over iceoryx2: in its own iceoryx2 domain): shard k of N in
+    /// `OUT/shards/k-of-N`, merged into OUT when all are done. Results equal a serial run's
+    /// bit for bit.
     #[arg(long, short = 'j', default_value_t = 1, value_name = "N",
           value_parser = clap::value_parser!(u16).range(1..=256),
           conflicts_with_all = ["resume", "shard", "external_rig"])]

@@ -24,13 +24,18 @@ fn robofly(args: &[&str]) -> Result<(), String> {
 /// The baseline, F_z up and M_y up at full strength, and the baseline's closing repeat
 /// (`drift_block`): 4 conditions, 3 wingbeats each.
 fn sweep_file(dir: &Path) -> PathBuf {
+    sweep_file_over(dir, "ros2")
+}
+
+/// [`sweep_file`] over `transport`.
+fn sweep_file_over(dir: &Path, transport: &str) -> PathBuf {
     let rig = repo().join("config/rig/robofly.toml");
     let text = format!(
         "name = \"shards\"\nmaneuvers = [\"fz_up\", \"my_up\"]\nfractions = [1.0]\nwingbeats = 3\n\
-         discard = 1\nblend_s = 1.0\nblend_out_s = 1.0\nrig = {:?}\n",
+         discard = 1\nblend_s = 1.0\nblend_out_s = 1.0\nrig = {:?}\ntransport = {transport:?}\n",
         rig.display().to_string()
     );
-    let p = dir.join("shards.toml");
+    let p = dir.join(format!("shards-{transport}.toml"));
     std::fs::write(&p, text).expect("write sweep");
     p
 }
@@ -116,14 +121,33 @@ fn binary() -> PathBuf {
 #[test]
 fn two_jobs_give_the_serial_results() {
     robofly::netns::isolated_test("two_jobs_give_the_serial_results", || {
+        two_jobs_equal_serial("ros2")
+    });
+}
+
+/// The same over iceoryx2, whose services every process of the host sees: each shard runs in
+/// an iceoryx2 domain of its own (before, `--jobs` refused iceoryx2).
+#[test]
+fn two_jobs_over_iceoryx2_give_the_serial_results() {
+    two_jobs_equal_serial("iceoryx2");
+}
+
+fn two_jobs_equal_serial(transport: &str) {
+    {
         let tmp = tempfile::tempdir().expect("tempdir");
-        let sweep = sweep_file(tmp.path());
+        let sweep = sweep_file_over(tmp.path(), transport);
         let (serial, par) = (tmp.path().join("serial"), tmp.path().join("jobs2"));
         let out = std::process::Command::new(binary())
             .arg("sweep")
             .arg(&sweep)
             .args(["-q", "--out"])
             .arg(&serial)
+            // An iceoryx2 serial run in a domain of its own too (nothing else on the host
+            // sees it); a ROS 2 run ignores the variable.
+            .env(
+                robofly::transport::iox::DOMAIN_ENV,
+                format!("serial-{}", std::process::id()),
+            )
             .output()
             .expect("serial sweep");
         assert!(
@@ -150,5 +174,5 @@ fn two_jobs_give_the_serial_results() {
         assert_eq!(complete(&par.join("shards/1-of-2")), vec![0, 2]);
         assert_eq!(complete(&par.join("shards/2-of-2")), vec![1, 3]);
         assert_eq!(complete(&par), vec![0, 1, 2, 3]);
-    });
+    }
 }

@@ -378,6 +378,42 @@ fn transport_conformance_iceoryx2() {
 }
 
 #[test]
+fn iceoryx2_domains_do_not_see_each_other() {
+    // One topic name in two domains and in a third participant of the first: only the
+    // participant of the same domain matches and receives.
+    let topic = format!("/domains_{}", std::process::id());
+    let d1 = format!("t{}-1", std::process::id());
+    let d2 = format!("t{}-2", std::process::id());
+    let mut a = IoxTransport::create_in_domain("dom_a", Some(&d1)).unwrap();
+    let mut b = IoxTransport::create_in_domain("dom_b", Some(&d2)).unwrap();
+    let mut c = IoxTransport::create_in_domain("dom_c", Some(&d1)).unwrap();
+    let mut p = a.publisher::<Clock>(&topic, Qos::reliable(10)).unwrap();
+    let mut other = b.subscriber::<Clock>(&topic, Qos::reliable(10)).unwrap();
+    let mut same = c.subscriber::<Clock>(&topic, Qos::reliable(10)).unwrap();
+    assert_eq!(
+        p.matched(),
+        1,
+        "the publisher sees only its domain's subscriber"
+    );
+    assert_eq!(other.matched(), 0);
+    assert_eq!(same.matched(), 1);
+    let msg = Clock {
+        clock: Time::from_nanos(42),
+    };
+    p.publish(&msg).unwrap();
+    assert_eq!(
+        same.recv_timeout(Duration::from_secs(1)).unwrap(),
+        Some(msg)
+    );
+    assert_eq!(other.recv_timeout(Duration::from_millis(50)).unwrap(), None);
+    // A domain name that cannot be a file prefix is refused, naming the variable.
+    let e = IoxTransport::create_in_domain("dom_d", Some("a/b"))
+        .err()
+        .expect("refused");
+    assert!(e.to_string().contains("ROBOFLY_IOX2_DOMAIN"), "{e}");
+}
+
+#[test]
 fn transport_conformance_ros2() {
     robofly::netns::isolated_test("transport_conformance_ros2", || {
         let net = NetworkConfig {

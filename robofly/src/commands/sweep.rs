@@ -281,18 +281,12 @@ struct Job {
 }
 
 /// `robofly sweep --jobs N`: N shards at once, each a `robofly sweep --shard k/N` process in its
-/// own private network namespace (its own rig and controller participants, no crosstalk), then
+/// own private network namespace and, over iceoryx2, its own iceoryx2 domain (its own rig and
+/// controller participants, no crosstalk), then
 /// merged into the run folder. SIGINT/SIGTERM are passed on to the shards, which park and
 /// finish their bags; a failed shard is named with the command that resumes it.
 fn run_jobs(args: &SweepArgs, plan: SweepPlan, kind: TransportKind) -> anyhow::Result<()> {
     let n = usize::from(args.jobs);
-    anyhow::ensure!(
-        kind == TransportKind::Ros2,
-        "--jobs {n}: parallel pairs need the ROS 2 transport (each in its own network \
-         namespace); {} has transport = \"{}\" (iceoryx2 services are shared by the whole host)",
-        args.sweep.display(),
-        plan.cfg.transport
-    );
     let out = args.out.clone().unwrap_or_else(|| default_out(&plan));
     if out.exists()
         && std::fs::read_dir(&out)
@@ -326,7 +320,8 @@ fn run_jobs(args: &SweepArgs, plan: SweepPlan, kind: TransportKind) -> anyhow::R
         let log = shards_dir.join(format!("{k}-of-{n}.log"));
         let f = std::fs::File::create(&log)
             .map_err(|e| anyhow::anyhow!("creating {}: {e}", log.display()))?;
-        let child = crate::netns::command(&exe)
+        let mut child = crate::netns::command(&exe);
+        child
             .arg("sweep")
             .arg(&args.sweep)
             .args([
@@ -338,7 +333,16 @@ fn run_jobs(args: &SweepArgs, plan: SweepPlan, kind: TransportKind) -> anyhow::R
             ])
             .arg(&dir)
             .stdout(f.try_clone()?)
-            .stderr(f)
+            .stderr(f);
+        if kind == TransportKind::Iceoryx2 {
+            // iceoryx2 services are shared by the host, not by a network namespace: each
+            // shard's rig and controller in an iceoryx2 domain of their own.
+            child.env(
+                crate::transport::iox::DOMAIN_ENV,
+                format!("robofly-{}-{k}", std::process::id()),
+            );
+        }
+        let child = child
             .spawn()
             .map_err(|e| anyhow::anyhow!("starting shard {k}/{n}: {e}"))?;
         children.push(Job {

@@ -2,13 +2,23 @@
 //!
 //! Every topic is an iceoryx2 publish-subscribe service of `[u8]` named after the ROS topic
 //! (`robofly/wrench`); a sample is the message's serialized ROS 2 payload (CDR_LE header +
-//! CDR), written once by the encoder into a sample loaned from shared memory and read in
-//! place by each subscriber — no kernel copy, no socket. The same bytes are what a ROS 2
-//! node or the recorder would see, so the recorder can store them unchanged.
+//! CDR). The publisher serializes once into a buffer it reuses and copies that into a sample
+//! loaned from shared memory (the CDR size is only known after serializing, and a counting
+//! pass costs more than the copy); each subscriber decodes the sample in place in shared
+//! memory — no kernel copy, no socket, no copy out. The same bytes are what a ROS 2 node or
+//! the recorder would see.
 //!
 //! Service settings are fixed so that every participant opens a compatible service:
-//! 4 publishers, 16 subscribers, subscriber buffer ≤ [`MAX_BUFFER`] samples, safe overflow
-//! (a full subscriber queue drops its oldest sample, like a DDS KeepLast reader).
+//! 4 publishers, 8 subscribers, subscriber buffer ≤ [`MAX_BUFFER`] samples, safe overflow
+//! (a full subscriber queue drops its oldest sample, like a DDS KeepLast reader). iceoryx2
+//! zeroes a publisher's whole data segment (`max_subscribers × buffer` samples) when it creates
+//! it, so these bounds are what the transport costs in memory.
+//!
+//! **Domains.** iceoryx2 services are visible to every process of the host. A participant
+//! created in a domain (`ROBOFLY_IOX2_DOMAIN`, [`IoxTransport::create_in_domain`]) uses the
+//! iceoryx2 file prefix `iox2_<domain>_`: participants of other domains never see its
+//! services, whatever their names — what a network namespace is to DDS. `robofly sweep --jobs`
+//! runs each shard in a domain of its own.
 
 use super::{
     Qos, RawBus, RawPublisher, RawSample, RawSubscriber, RawTransport, Reliability, TransportError,
@@ -24,8 +34,17 @@ use std::sync::Arc;
 
 type Svc = ipc_threadsafe::Service;
 
-/// Largest subscriber queue (samples).
-pub const MAX_BUFFER: usize = 4096;
+/// Largest subscriber queue (samples): a reader of a deeper QoS history gets this many. 1024
+/// holds the deepest history the interface uses (1000); with [`MAX_SUBSCRIBERS`] it sets the
+/// size of every publisher's data segment (a sweep's peak RSS: 0.29 GB, against 2.1 GB with
+/// 4096 × 16, docs/benchmarks.md).
+pub const MAX_BUFFER: usize = 1024;
+
+/// Largest number of subscribers of one service.
+pub const MAX_SUBSCRIBERS: usize = 8;
+
+/// Environment variable naming the iceoryx2 domain of the process's participants.
+pub const DOMAIN_ENV: &str = "ROBOFLY_IOX2_DOMAIN";
 
 /// The iceoryx2 [`super::Transport`].
 pub type IoxTransport = RawTransport<IoxParticipant>;
@@ -37,8 +56,16 @@ pub struct IoxParticipant {
 }
 
 impl IoxTransport {
-    /// Create an iceoryx2 node named `name`.
+    /// Create an iceoryx2 node named `name`, in the domain `ROBOFLY_IOX2_DOMAIN` names if it
+    /// is set.
     pub fn create(name: &str) -> Result<Self, TransportError> {
+        let domain = std::env::var(DOMAIN_ENV).ok();
+        Self::create_in_domain(name, domain.as_deref().filter(|d| !d.is_empty()))
+    }
+
+    /// Create an iceoryx2 node named `name` in `domain` (ASCII letters, digits, `_`, `-`; at
+    /// most 32), or in the host's default domain.
+    pub fn create_in_domain(name: &str, domain: Option<&str>) -> Result<Self, TransportError> {
         let err = |detail: String| TransportError::Create {
             transport: "iceoryx2",
             what: "node",
@@ -46,8 +73,27 @@ impl IoxTransport {
             detail,
         };
         let node_name = NodeName::new(name).map_err(|e| err(format!("{e:?}")))?;
+        let mut config = Config::global_config().clone();
+        if let Some(d) = domain {
+            if d.is_empty()
+                || d.len() > 32
+                || !d
+                    .bytes()
+                    .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
+            {
+                return Err(err(format!(
+                    "iceoryx2 domain {d:?} ({DOMAIN_ENV}): 1 to 32 ASCII letters, digits, _ or -"
+                )));
+            }
+            config
+                .global
+                .prefix
+                .push_bytes(format!("{d}_").as_bytes())
+                .map_err(|e| err(format!("iceoryx2 domain {d:?}: {e:?}")))?;
+        }
         let node = NodeBuilder::new()
             .name(&node_name)
+            .config(&config)
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<Svc>()
             .map_err(|e| err(format!("{e:?}")))?;
@@ -80,7 +126,7 @@ impl IoxParticipant {
                 .service_builder(&name)
                 .publish_subscribe::<[u8]>()
                 .max_publishers(4)
-                .max_subscribers(16)
+                .max_subscribers(MAX_SUBSCRIBERS)
                 .subscriber_max_buffer_size(MAX_BUFFER)
                 .history_size(0)
                 .enable_safe_overflow(true)
@@ -152,12 +198,24 @@ impl RawSubscriber for Sub {
         self.service.dynamic_config().number_of_publishers()
     }
     fn try_recv(&mut self) -> Result<Option<RawSample>, TransportError> {
+        let mut out = None;
+        self.try_recv_with(&mut |b, w| out = Some((b.to_vec(), w)))?;
+        Ok(out)
+    }
+    fn try_recv_with(
+        &mut self,
+        f: &mut dyn FnMut(&[u8], WriterId),
+    ) -> Result<bool, TransportError> {
         match self.subscriber.receive() {
-            Ok(Some(sample)) => Ok(Some((
-                sample.payload().to_vec(),
-                WriterId(sample.header().publisher_id().value().to_be_bytes()),
-            ))),
-            Ok(None) => Ok(None),
+            Ok(Some(sample)) => {
+                // In place in shared memory; the sample goes back to the publisher after.
+                f(
+                    sample.payload(),
+                    WriterId(sample.header().publisher_id().value().to_be_bytes()),
+                );
+                Ok(true)
+            }
+            Ok(None) => Ok(false),
             Err(e) => Err(TransportError::Receive {
                 transport: "iceoryx2",
                 topic: self.topic.clone(),

@@ -374,6 +374,20 @@ pub type RawSample = (Vec<u8>, WriterId);
 pub trait RawSubscriber: Send {
     /// The next payload, without waiting.
     fn try_recv(&mut self) -> Result<Option<RawSample>, TransportError>;
+    /// The next payload, without waiting, handed to `f` where it lies (a shared-memory
+    /// transport lends it without a copy). Returns whether there was one.
+    fn try_recv_with(
+        &mut self,
+        f: &mut dyn FnMut(&[u8], WriterId),
+    ) -> Result<bool, TransportError> {
+        Ok(match self.try_recv()? {
+            Some((b, w)) => {
+                f(&b, w);
+                true
+            }
+            None => false,
+        })
+    }
     /// Writers matched with this reader.
     fn matched(&self) -> usize;
     /// The next payload, waiting at most `timeout` (default: polling every 20 µs).
@@ -429,12 +443,14 @@ impl<B: RawBus> RawTransport<B> {
 
 struct TypedPub<M> {
     raw: Box<dyn RawPublisher>,
+    /// The serialized message, reused from message to message.
+    buf: Vec<u8>,
     _m: std::marker::PhantomData<fn(M)>,
 }
 impl<M: RosMessage> Publisher<M> for TypedPub<M> {
     fn publish(&mut self, msg: &M) -> Result<(), TransportError> {
-        let bytes = wire::encode(msg)?;
-        self.raw.send(&bytes)
+        wire::encode_into(&mut self.buf, msg)?;
+        self.raw.send(&self.buf)
     }
     fn id(&self) -> WriterId {
         self.raw.id()
@@ -449,10 +465,10 @@ struct TypedSub<M> {
 }
 impl<M: RosMessage> Subscriber<M> for TypedSub<M> {
     fn try_recv_from(&mut self) -> Result<Option<(M, WriterId)>, TransportError> {
-        match self.raw.try_recv()? {
-            Some((b, w)) => Ok(Some((wire::decode(&b)?, w))),
-            None => Ok(None),
-        }
+        let mut out = None;
+        self.raw
+            .try_recv_with(&mut |b, w| out = Some(wire::decode::<M>(b).map(|m| (m, w))))?;
+        Ok(out.transpose()?)
     }
     fn recv_timeout_from(
         &mut self,
@@ -574,6 +590,7 @@ impl<B: RawBus> Transport for RawTransport<B> {
         check_name(topic)?;
         Ok(Box::new(TypedPub::<M> {
             raw: self.bus.raw_publisher(topic, qos)?,
+            buf: Vec::new(),
             _m: Default::default(),
         }))
     }

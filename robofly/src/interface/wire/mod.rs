@@ -92,14 +92,20 @@ pub enum WireError {
 /// This is the payload format of rosbag2 MCAP files and of the iceoryx2 transport.
 pub fn encode<M: RosMessage>(msg: &M) -> Result<Vec<u8>, WireError> {
     let mut out = Vec::with_capacity(64);
+    encode_into(&mut out, msg)?;
+    Ok(out)
+}
+
+/// [`encode`] into `out` (cleared first; its allocation is reused).
+pub fn encode_into<M: RosMessage>(out: &mut Vec<u8>, msg: &M) -> Result<(), WireError> {
+    out.clear();
     out.extend_from_slice(&CDR_LE_HEADER);
-    cdr_encoding::to_writer::<M, LittleEndian, _>(&mut out, msg).map_err(|source| {
+    cdr_encoding::to_writer::<M, LittleEndian, _>(&mut *out, msg).map_err(|source| {
         WireError::Encode {
             type_name: M::type_name(),
             source,
         }
-    })?;
-    Ok(out)
+    })
 }
 
 /// Decode a serialized ROS 2 payload (encapsulation header + CDR body, either byte order).
