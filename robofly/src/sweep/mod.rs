@@ -643,7 +643,13 @@ impl SweepRun {
             topics: self.topics.clone(),
             use_sim_time: self.use_sim_time,
             chunk: crate::controller::stream::LOCK_STEP_CHUNK,
-            lookahead_s: crate::controller::stream::LOCK_STEP_LOOKAHEAD_S,
+            // The built-in rig is lock-step; an external rig may run in real time, where the
+            // look-ahead is also the delay before a segment starts: the default there.
+            lookahead_s: if self.external_rig {
+                StreamConfig::default().lookahead_s
+            } else {
+                crate::controller::stream::LOCK_STEP_LOOKAHEAD_S
+            },
             ..StreamConfig::default()
         };
         let result = match kind {
