@@ -414,6 +414,45 @@ fn iceoryx2_domains_do_not_see_each_other() {
 }
 
 #[test]
+fn iceoryx2_messages_of_changing_size_arrive_intact() {
+    // A publisher serializes in place into a loan of its previous message's size and falls
+    // back to a copy when the size changes: sizes 1, 1, 2, 2, 3, 3, … points alternate the two
+    // paths; every message arrives equal to what was sent.
+    let topic = format!("/sizes_{}", std::process::id());
+    let d = format!("s{}", std::process::id());
+    let mut a = IoxTransport::create_in_domain("size_a", Some(&d)).unwrap();
+    let mut b = IoxTransport::create_in_domain("size_b", Some(&d)).unwrap();
+    let mut s = b
+        .subscriber::<JointTrajectory>(&topic, Qos::reliable(100))
+        .unwrap();
+    let mut p = a
+        .publisher::<JointTrajectory>(&topic, Qos::reliable(100))
+        .unwrap();
+    let msg = |k: usize| JointTrajectory {
+        header: Header {
+            stamp: Time::from_nanos(k as i64),
+            frame_id: "f".repeat(k % 3),
+        },
+        joint_names: vec!["j".into()],
+        points: (0..=k / 2)
+            .map(|i| JointTrajectoryPoint {
+                positions: vec![i as f64 + 0.5, -(k as f64)],
+                ..Default::default()
+            })
+            .collect(),
+    };
+    let sent: Vec<JointTrajectory> = (0..40).map(msg).collect();
+    for m in &sent {
+        p.publish(m).unwrap();
+    }
+    let mut got = Vec::new();
+    while let Some(m) = s.recv_timeout(Duration::from_millis(200)).unwrap() {
+        got.push(m);
+    }
+    assert_eq!(got, sent);
+}
+
+#[test]
 fn transport_conformance_ros2() {
     robofly::netns::isolated_test("transport_conformance_ros2", || {
         let net = NetworkConfig {

@@ -2,9 +2,10 @@
 //!
 //! Every topic is an iceoryx2 publish-subscribe service of `[u8]` named after the ROS topic
 //! (`robofly/wrench`); a sample is the message's serialized ROS 2 payload (CDR_LE header +
-//! CDR). The publisher serializes once into a buffer it reuses and copies that into a sample
-//! loaned from shared memory (the CDR size is only known after serializing, and a counting
-//! pass costs more than the copy); each subscriber decodes the sample in place in shared
+//! CDR). The publisher serializes straight into a sample loaned from shared memory, of the
+//! size of its previous message (the CDR size is only known after serializing; a stream's
+//! batches repeat it); a message of another size is serialized into a reused buffer and
+//! copied into a loan of its size. Each subscriber decodes the sample in place in shared
 //! memory — no kernel copy, no socket, no copy out. The same bytes are what a ROS 2 node or
 //! the recorder would see.
 //!
@@ -177,10 +178,78 @@ impl RawPublisher for Pub {
         let sample = sample.write_from_slice(payload);
         let expected = if self.reliable { self.matched() } else { 0 };
         let delivered = sample.send().map_err(|e| err(format!("{e:?}")))?;
+        self.check_delivered(delivered, expected)
+    }
+    fn send_in_place(
+        &mut self,
+        len: usize,
+        write: &mut super::PayloadWriter<'_>,
+    ) -> Result<bool, TransportError> {
+        let err = |detail: String| TransportError::Send {
+            transport: "iceoryx2",
+            topic: self.topic.clone(),
+            detail,
+        };
+        let mut sample = self
+            .publisher
+            .loan_slice_uninit(len)
+            .map_err(|e| err(format!("{e:?}")))?;
+        let mut w = LoanWriter {
+            bytes: sample.payload_mut(),
+            pos: 0,
+        };
+        if write(&mut w).is_err() || w.pos != len {
+            // Another size than the last message's: the loan goes back unsent.
+            return Ok(false);
+        }
+        // SAFETY: `write` wrote exactly `len` bytes from the start of the `len`-byte payload
+        // (`LoanWriter` writes in order and never past the end), so every byte is initialised.
+        let sample = unsafe { sample.assume_init() };
+        let expected = if self.reliable { self.matched() } else { 0 };
+        let delivered = sample.send().map_err(|e| err(format!("{e:?}")))?;
+        self.check_delivered(delivered, expected)?;
+        Ok(true)
+    }
+}
+
+/// An [`std::io::Write`] over the uninitialised bytes of a loaned sample: fails rather than
+/// write past their end.
+struct LoanWriter<'a> {
+    bytes: &'a mut [std::mem::MaybeUninit<u8>],
+    pos: usize,
+}
+
+impl std::io::Write for LoanWriter<'_> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let end = self.pos + buf.len();
+        let Some(dst) = self.bytes.get_mut(self.pos..end) else {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::WriteZero,
+                "payload larger than the loaned sample",
+            ));
+        };
+        for (d, s) in dst.iter_mut().zip(buf) {
+            d.write(*s);
+        }
+        self.pos = end;
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+impl Pub {
+    /// `delivered` against the subscribers a reliable topic must reach.
+    fn check_delivered(&self, delivered: usize, expected: usize) -> Result<(), TransportError> {
         if delivered < expected {
-            return Err(err(format!(
-                "delivered to {delivered} of {expected} subscribers (reliable topic)"
-            )));
+            return Err(TransportError::Send {
+                transport: "iceoryx2",
+                topic: self.topic.clone(),
+                detail: format!(
+                    "delivered to {delivered} of {expected} subscribers (reliable topic)"
+                ),
+            });
         }
         Ok(())
     }

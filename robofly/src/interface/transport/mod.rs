@@ -357,10 +357,26 @@ pub fn check_name(name: &str) -> Result<(), TransportError> {
 // ---------------------------------------------------------------------------------------
 // Byte-level buses (in-memory, iceoryx2) and the typed adapters over them.
 
+/// Writes one serialized payload into the bytes a transport lends; `Err` if the payload does
+/// not fit them exactly.
+pub type PayloadWriter<'a> = dyn FnMut(&mut dyn std::io::Write) -> Result<(), wire::WireError> + 'a;
+
 /// Sends serialized payloads on one topic.
 pub trait RawPublisher: Send {
     /// Send one payload.
     fn send(&mut self, payload: &[u8]) -> Result<(), TransportError>;
+    /// Send a payload of exactly `len` bytes that `write` serializes straight into the
+    /// transport's memory (zero-copy). Returns `false` — nothing sent — if the transport
+    /// lends no memory (the default) or `write` did not produce exactly `len` bytes; the
+    /// caller then serializes and uses [`RawPublisher::send`].
+    fn send_in_place(
+        &mut self,
+        len: usize,
+        write: &mut PayloadWriter<'_>,
+    ) -> Result<bool, TransportError> {
+        let _ = (len, write);
+        Ok(false)
+    }
     /// This writer's identity.
     fn id(&self) -> WriterId;
     /// Subscribers matched with this writer.
@@ -445,11 +461,23 @@ struct TypedPub<M> {
     raw: Box<dyn RawPublisher>,
     /// The serialized message, reused from message to message.
     buf: Vec<u8>,
+    /// Size of the last serialized message: the size of the next one, as a guess that holds
+    /// for the batches of a stream (fixed-size samples), so that it can be serialized in
+    /// place into memory the transport lends.
+    last_len: Option<usize>,
     _m: std::marker::PhantomData<fn(M)>,
 }
 impl<M: RosMessage> Publisher<M> for TypedPub<M> {
     fn publish(&mut self, msg: &M) -> Result<(), TransportError> {
+        if let Some(len) = self.last_len
+            && self
+                .raw
+                .send_in_place(len, &mut |w| wire::encode_to(w, msg))?
+        {
+            return Ok(());
+        }
         wire::encode_into(&mut self.buf, msg)?;
+        self.last_len = Some(self.buf.len());
         self.raw.send(&self.buf)
     }
     fn id(&self) -> WriterId {
@@ -591,6 +619,7 @@ impl<B: RawBus> Transport for RawTransport<B> {
         Ok(Box::new(TypedPub::<M> {
             raw: self.bus.raw_publisher(topic, qos)?,
             buf: Vec::new(),
+            last_len: None,
             _m: Default::default(),
         }))
     }

@@ -99,13 +99,18 @@ pub fn encode<M: RosMessage>(msg: &M) -> Result<Vec<u8>, WireError> {
 /// [`encode`] into `out` (cleared first; its allocation is reused).
 pub fn encode_into<M: RosMessage>(out: &mut Vec<u8>, msg: &M) -> Result<(), WireError> {
     out.clear();
-    out.extend_from_slice(&CDR_LE_HEADER);
-    cdr_encoding::to_writer::<M, LittleEndian, _>(&mut *out, msg).map_err(|source| {
-        WireError::Encode {
-            type_name: M::type_name(),
-            source,
-        }
-    })
+    encode_to(out, msg)
+}
+
+/// [`encode`] written to `out` (the header, then the CDR body).
+pub fn encode_to<M: RosMessage>(mut out: impl std::io::Write, msg: &M) -> Result<(), WireError> {
+    let err = |source| WireError::Encode {
+        type_name: M::type_name(),
+        source,
+    };
+    out.write_all(&CDR_LE_HEADER)
+        .map_err(|e| err(cdr_encoding::Error::Io(e)))?;
+    cdr_encoding::to_writer::<M, LittleEndian, _>(out, msg).map_err(err)
 }
 
 /// Decode a serialized ROS 2 payload (encapsulation header + CDR body, either byte order).
