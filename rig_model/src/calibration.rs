@@ -105,6 +105,10 @@ pub struct CalibrationTable {
     bias_us: f64,
     pulse_us: Vec<f64>,
     angle_rad: Vec<f64>,
+    /// The angles as given (deg): what the table is written back as, so that writing and
+    /// reading it reproduces `angle_rad` exactly (a degree → radian → degree round trip does
+    /// not).
+    angle_deg: Vec<f64>,
 }
 
 impl TryFrom<CalibrationTableRepr> for CalibrationTable {
@@ -121,8 +125,8 @@ impl From<CalibrationTable> for CalibrationTableRepr {
             pairs: t
                 .pulse_us
                 .iter()
-                .zip(&t.angle_rad)
-                .map(|(p, a)| [*p, a.to_degrees()])
+                .zip(&t.angle_deg)
+                .map(|(p, a)| [*p, *a])
                 .collect(),
         }
     }
@@ -190,6 +194,7 @@ impl CalibrationTable {
             bias_us,
             pulse_us: pairs.iter().map(|p| p[0]).collect(),
             angle_rad: pairs.iter().map(|p| p[1].to_radians()).collect(),
+            angle_deg: pairs.iter().map(|p| p[1]).collect(),
         })
     }
 
@@ -206,6 +211,7 @@ impl CalibrationTable {
             bias_us: 0.0,
             pulse_us: pairs.iter().map(|p| p[0]).collect(),
             angle_rad: pairs.iter().map(|p| p[1].to_radians()).collect(),
+            angle_deg: pairs.iter().map(|p| p[1]).collect(),
         }
     }
 
@@ -427,17 +433,39 @@ mod tests {
     }
 
     #[test]
-    fn toml_round_trip() {
+    fn toml_round_trip_is_exact() {
+        // Written and read back, a table is the same to the bit — angles in rad included: a run
+        // folder's rig.toml must reproduce the run's rig (before, the degrees were written
+        // back from the radians, and 180.8° came back 1 ulp off).
         let c = WingCalibration {
             deviation: table(),
-            rotation: CalibrationTable::linear(1500.0, -0.09, 90.0),
+            rotation: CalibrationTable::new(
+                4.0,
+                &[
+                    [500.0, 0.0],
+                    [1000.0, 44.1],
+                    [1500.0, 90.0],
+                    [2000.0, 135.6],
+                    [2500.0, 180.8],
+                ],
+                "x",
+                "rotation",
+            )
+            .unwrap(),
         };
         let back = WingCalibration::from_toml_str(&c.to_toml_string(), "x").unwrap();
-        assert_eq!(back.deviation.bias_us(), c.deviation.bias_us());
-        for ((p0, a0), (p1, a1)) in back.rotation.pairs().zip(c.rotation.pairs()) {
-            assert_relative_eq!(p0, p1);
-            assert_relative_eq!(a0, a1, epsilon = 1e-12);
-        }
+        assert_eq!(back, c);
+        let again = WingCalibration::from_toml_str(&back.to_toml_string(), "x").unwrap();
+        assert_eq!(again, c);
+        let linear = CalibrationTable::linear(1500.0, -0.09, 90.0);
+        let w = WingCalibration {
+            deviation: linear.clone(),
+            rotation: linear,
+        };
+        assert_eq!(
+            WingCalibration::from_toml_str(&w.to_toml_string(), "x").unwrap(),
+            w
+        );
     }
 
     #[test]

@@ -174,5 +174,29 @@ fn two_jobs_equal_serial(transport: &str) {
         assert_eq!(complete(&par.join("shards/1-of-2")), vec![0, 2]);
         assert_eq!(complete(&par.join("shards/2-of-2")), vec![1, 3]);
         assert_eq!(complete(&par), vec![0, 1, 2, 3]);
+        // The shards analysed their own windows; the merge combined those products (it says
+        // so when it cannot). A merge that cannot use them — one shard's products damaged —
+        // analyses the recording itself, with the same results.
+        assert!(!err.contains("analysing the recording"), "{err}");
+        let products = robofly::sweep::products::FILE;
+        for k in 1..=2 {
+            assert!(par.join(format!("shards/{k}-of-2/{products}")).is_file());
+        }
+        std::fs::write(par.join(format!("shards/2-of-2/{products}")), b"damaged").unwrap();
+        let again = tmp.path().join("merged-again");
+        let out = std::process::Command::new(binary())
+            .arg("merge")
+            .arg("--out")
+            .arg(&again)
+            .arg(par.join("shards/1-of-2"))
+            .arg(par.join("shards/2-of-2"))
+            .output()
+            .expect("merge");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{err}");
+        assert!(err.contains("analysing the recording"), "{err}");
+        for f in ["results.csv", "decomposition.csv"] {
+            assert_eq!(read(serial.join(f)), read(again.join(f)), "{f}");
+        }
     }
 }

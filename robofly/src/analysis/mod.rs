@@ -30,7 +30,7 @@ use kinematics::maneuver::{Axis, Maneuver};
 use kinematics::nondim::NondimScales;
 use kinematics::quasi_steady::Loads;
 use nalgebra::{Matrix3, Vector3};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// Index of an axis in `[Fx, Fy, Fz, Mx, My, Mz]`.
@@ -148,7 +148,7 @@ pub fn read_samples_by_file(
 }
 
 /// The samples of an averaging window and what is wrong with them.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Window {
     /// Mean sensor-frame wrench (N, N·m).
     pub mean: [f64; 6],

@@ -18,7 +18,7 @@
 use std::fmt::Write as _;
 
 use rig_model::WingMomentum;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::ConditionResult;
@@ -292,7 +292,7 @@ pub fn commanded_at(points: &[Knot], t_ns: i64) -> Option<JointSetpoint> {
 }
 
 /// Errors of the tracking analysis.
-#[derive(Debug, Error, Clone, PartialEq)]
+#[derive(Debug, Error, Clone, PartialEq, Serialize, Deserialize)]
 pub enum TrackingError {
     /// No joint state with a commanded setpoint lies in the window.
     #[error(
@@ -309,7 +309,7 @@ pub enum TrackingError {
 }
 
 /// How periodic the executed motion was over a window: its end state against its start state.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Periodicity {
     /// Rig time of the start state (ns): the first joint state in the window.
     pub t_start_ns: i64,
@@ -342,7 +342,7 @@ impl Periodicity {
 }
 
 /// Tracking error and periodicity of one condition's averaging window.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Tracking {
     /// Joint states compared.
     pub samples: usize,

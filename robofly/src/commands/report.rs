@@ -79,6 +79,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
         built_in_rig: false,
         reanalysis: true,
         shard,
+        precomputed: None,
     };
     let o = crate::sweep::report_recorded(
         &plan,

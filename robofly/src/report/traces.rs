@@ -14,7 +14,7 @@
 use kinematics::nondim::NondimScales;
 use kinematics::quasi_steady::{BodyMotion, Loads, QsModel};
 use kinematics::wingbeat::Wingbeat;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::analysis::static_load::{Pose, StaticModel};
 use crate::analysis::{Sample, SensorToStroke};
@@ -83,7 +83,7 @@ impl Trace {
 }
 
 /// Errors of the traces.
-#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[derive(Debug, thiserror::Error, Clone, PartialEq, Serialize, Deserialize)]
 pub enum TraceError {
     /// A wingbeat's phase bin holds no sample.
     #[error(
@@ -114,7 +114,7 @@ pub type PerBin = Vec<[f64; 6]>;
 /// static load taken off at each sample's pose): what [`Binned::finish`] turns into the
 /// measured part of a [`Trace`] once the condition's analysed mean is known. Computed while
 /// the recording streams past, so the samples need not be kept.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Binned {
     condition: String,
     bins: usize,

@@ -13,7 +13,7 @@
 //! the analysis removed (static load model, drift): the transducer's bias, noise, filter and
 //! quantisation.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::{Recorded, SweepPlan};
 use crate::analysis::{self, ConditionResult, SensorToStroke};
@@ -51,7 +51,7 @@ pub struct Decomposition {
 
 /// Window means of one condition: the wrench samples of the replay and each truth term
 /// (sensor frame, N, N·m), and how many replayed samples differ from the recording.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Replayed {
     /// Window mean of each truth term (sensor frame, N, N·m).
     pub terms: [[f64; 6]; 6],

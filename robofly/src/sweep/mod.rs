@@ -11,6 +11,7 @@
 
 pub mod config;
 pub mod decompose;
+pub mod products;
 pub mod schedule;
 
 pub use config::{Condition, LIMIT_MARGIN_DEG, SweepConfig, describe_maneuver};
@@ -360,6 +361,8 @@ pub struct SweepRun {
     shard: Option<Shard>,
     /// DDS Security of the controller and of the built-in rig; `None`: off.
     security: Option<SweepSecurity>,
+    /// A merge's shard folders, whose window products it combines.
+    shard_dirs: Vec<PathBuf>,
 }
 
 /// DDS Security of a sweep's participants (ROS 2).
@@ -428,6 +431,7 @@ impl SweepRun {
             done_before: Vec::new(),
             on_condition: None,
             shard: None,
+            shard_dirs: Vec::new(),
         })
     }
 
@@ -463,6 +467,7 @@ impl SweepRun {
             done_before,
             on_condition: None,
             shard,
+            shard_dirs: Vec::new(),
         })
     }
 
@@ -571,7 +576,9 @@ impl SweepRun {
                 n += 1;
             }
         }
-        Self::resume(out_dir)
+        let mut run = Self::resume(out_dir)?;
+        run.shard_dirs = shards.to_vec();
+        Ok(run)
     }
 
     /// The plan.
@@ -866,10 +873,24 @@ impl SweepRun {
         complete.extend(&ex.completed);
         complete.sort_unstable();
         complete.dedup();
+        // A merge combines what its shards analysed, when they all did for this recording.
+        let precomputed = if self.shard_dirs.is_empty() {
+            None
+        } else {
+            let p = products::Precomputed::read_all(&self.shard_dirs)?;
+            if p.is_none() {
+                progress!(
+                    "merge: not every shard has window products of its bag ({}); analysing the recording",
+                    products::FILE
+                );
+            }
+            p
+        };
         let notes = RunNotes {
             built_in_rig: !self.external_rig,
             reanalysis: false,
             shard: self.shard,
+            precomputed: precomputed.as_ref(),
         };
         report_recorded(
             &self.plan,
@@ -884,23 +905,51 @@ impl SweepRun {
 }
 
 impl SweepRun {
-    /// Finish the bag without analysing it: for a shard whose folder a merge analyses with
-    /// the others (`robofly sweep --jobs`), where a report of the part would be thrown away.
-    /// Returns the conditions complete in the folder and the execution.
+    /// Finish the bag and analyse its windows without reporting: for a shard of `robofly
+    /// sweep --jobs`, whose merge combines the shards' window products
+    /// ([`products::WindowProducts`], written into the folder) instead of reading every sample
+    /// again. If the analysis fails the folder has no products, and the merge analyses the
+    /// recording itself (and reports the failure). Returns the conditions complete in the
+    /// folder and the execution.
     pub fn finish_unanalysed(mut self, ex: Execution) -> anyhow::Result<(usize, Execution)> {
         let bag = self.bag.take().expect("the bag is open until finish");
-        bag.finish()?;
+        let summary = bag.finish()?;
         let mut complete: Vec<usize> = self.done_before.clone();
         complete.extend(&ex.completed);
         complete.sort_unstable();
         complete.dedup();
+        let stale = self.out_dir.join(products::FILE);
+        if stale.exists() {
+            std::fs::remove_file(&stale)
+                .with_context(|| format!("removing {}", stale.display()))?;
+        }
+        let analysed = (|| -> anyhow::Result<()> {
+            let files = complete_conditions(&summary.dir)?;
+            let recorded: Vec<(usize, Recorded)> = complete
+                .iter()
+                .filter_map(|i| files.get(i).map(|r| (*i, *r)))
+                .collect();
+            let joint_topic = recorded_joint_topic(&summary.dir, &self.topics)?;
+            let pass = window_pass(
+                &self.plan,
+                &summary.dir,
+                &self.topics,
+                &joint_topic,
+                &recorded,
+                !self.external_rig,
+            )?;
+            products::WindowProducts::new(&summary.dir, &recorded, pass)?.write(&self.out_dir)
+        })();
+        if let Err(e) = analysed {
+            tracing::warn!("the shard's windows were not analysed ({e:#}); the merge will");
+        }
         Ok((complete.len(), ex))
     }
 }
 
 /// What the recording alone does not tell the report about how it came about.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct RunNotes {
+pub struct RunNotes<'a> {
     /// The conditions ran on the built-in simulated rig (its truth-term decomposition is
     /// added by replay).
     pub built_in_rig: bool,
@@ -909,6 +958,9 @@ pub struct RunNotes {
     pub reanalysis: bool,
     /// The folder is one shard of a sweep.
     pub shard: Option<Shard>,
+    /// What the shards of a merge already analysed of their windows; used when it covers every
+    /// analysed condition with the same window.
+    pub precomputed: Option<&'a products::Precomputed>,
 }
 
 /// Which conditions of a recording to analyse, and where their windows come from.
@@ -959,142 +1011,26 @@ pub fn report_recorded(
     };
     let recorded: Vec<(usize, Recorded)> = complete.iter().map(|i| (*i, files[i])).collect();
     let joint_topic = recorded_joint_topic(&bag_dir, topics)?;
-    let windows: Vec<analysis::tracking::WindowSpec> = recorded
-        .iter()
-        .map(|(i, rec)| analysis::tracking::WindowSpec {
-            condition: plan.conditions[*i].name.clone(),
-            file_index: rec.file_index,
-            from_ns: rec.window_ns.0,
-            to_ns: rec.window_ns.1,
-        })
-        .collect();
-    let momentum = rig_model::WingMomentum::new(&plan.rig)?;
-    // One pass over the recording: each window's statistics, its phase-binned trace and, for
-    // the built-in rig, its truth terms by replay, as soon as the window is complete.
     let model = static_model(plan)?;
-    let frame = SensorToStroke::from_geometry(&rig_model::RigGeometry::new(&plan.rig));
-    let kept = plan.cfg.wingbeats.saturating_sub(plan.cfg.discard).max(1);
-    let spans: Vec<analysis::stream::WindowSpan> = recorded
-        .iter()
-        .map(|(_, rec)| analysis::stream::WindowSpan {
-            file_index: rec.file_index,
-            from_ns: rec.window_ns.0,
-            to_ns: rec.window_ns.1,
-        })
-        .collect();
-    let n = recorded.len();
-    let mut stats: Vec<Option<WindowStats>> = vec![None; n];
-
-    let mut binned: Vec<Option<Result<crate::report::Binned, crate::report::TraceError>>> =
-        Vec::new();
-    binned.resize_with(n, || None);
-    // The tracking pass (setpoints and joint states) and the window pass read the recording
-    // side by side, and the built-in rig's replays run beside the window pass on the windows
-    // it hands over (a short queue bounds the samples in flight); none depends on another's
-    // timing, and each result lands at its window's index.
-    // The replays, each as costly as the condition's run, are shared by one worker per core.
-    let workers = replay_workers();
-    let (replay_tx, replay_rx) =
-        std::sync::mpsc::sync_channel::<(usize, Vec<analysis::Sample>)>(workers + 1);
-    // Shared by the workers only: when the last one has ended (even by a panic) the queue is
-    // closed and the window pass stops handing windows over.
-    let replay_rx = std::sync::Arc::new(std::sync::Mutex::new(replay_rx));
-    let recorded_ref = &recorded;
-    let (tracking, streamed, replays) = std::thread::scope(|scope| {
-        let replayers: Vec<_> = (0..workers)
-            .map(|_| {
-                let replay_rx = replay_rx.clone();
-                scope.spawn(move || {
-                    let mut out: Vec<(usize, anyhow::Result<decompose::Replayed>)> = Vec::new();
-                    loop {
-                        // A poisoned lock: another worker panicked, which its join reports.
-                        let next = match replay_rx.lock() {
-                            Ok(rx) => rx.recv(),
-                            Err(_) => break,
-                        };
-                        let Ok((k, samples)) = next else { break };
-                        let (i, rec) = &recorded_ref[k];
-                        out.push((k, decompose::replay(plan, *i, rec, &samples)));
-                    }
-                    out
-                })
-            })
-            .collect();
-        drop(replay_rx);
-        let tracking = scope.spawn(|| {
-            analysis::tracking::track_windows(
-                &bag_dir,
-                &topics.joint_setpoints,
-                &joint_topic,
-                &windows,
-                (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64,
-                &momentum,
-            )
-        });
-        let streamed = analysis::stream::stream_windows(
+    let pass = notes.precomputed.and_then(|p| p.for_recording(&recorded));
+    let pass = match pass {
+        Some(p) => p,
+        None => window_pass(
+            plan,
             &bag_dir,
-            &topics.wrench_batch,
-            model.is_some().then_some(joint_topic.as_str()),
-            &spans,
-            |k, data| {
-                let (i, rec) = &recorded[k];
-                stats[k] = Some(window_stats(plan, *i, rec, data, model.as_ref())?);
-                if notes.built_in_rig {
-                    // A closed queue means the replay workers ended by a panic, reported below.
-                    let _ = replay_tx.send((k, data.samples.to_vec()));
-                }
-                let w = crate::report::TraceWindow {
-                    condition: &plan.conditions[*i].name,
-                    samples: data.samples,
-                    window_ns: rec.window_ns,
-                    wingbeats: kept,
-                    joints: data.joints,
-                };
-                binned[k] = Some(crate::report::traces::bin(
-                    &w,
-                    crate::report::BINS,
-                    model.as_ref(),
-                    &frame,
-                ));
-                Ok(())
-            },
-        );
-        drop(replay_tx);
-        let tracking = tracking
-            .join()
-            .map_err(|_| anyhow::anyhow!("the tracking analysis panicked"))?;
-        // Each result at its window's index; of several errors the first window's.
-        let mut replays: Vec<Option<decompose::Replayed>> = Vec::new();
-        replays.resize_with(n, || None);
-        let mut first_error: Option<(usize, anyhow::Error)> = None;
-        for h in replayers {
-            let done = h
-                .join()
-                .map_err(|_| anyhow::anyhow!("the truth-term replay panicked"))?;
-            for (k, r) in done {
-                match r {
-                    Ok(d) => replays[k] = Some(d),
-                    Err(e) if first_error.as_ref().is_none_or(|(j, _)| k < *j) => {
-                        first_error = Some((k, e));
-                    }
-                    Err(_) => {}
-                }
-            }
-        }
-        let replays = match first_error {
-            Some((_, e)) => Err(e),
-            None => Ok(replays),
-        };
-        let streamed = streamed?;
-        anyhow::Ok((tracking?, streamed, replays?))
-    })?;
-    let n_samples = streamed.samples;
-    let stats: Vec<WindowStats> = stats.into_iter().flatten().collect();
-    let binned: Vec<_> = binned.into_iter().flatten().collect();
-    anyhow::ensure!(
-        stats.len() == n && binned.len() == n,
-        "the recording did not hand out every condition's window"
-    );
+            topics,
+            &joint_topic,
+            &recorded,
+            notes.built_in_rig,
+        )?,
+    };
+    let WindowPass {
+        stats,
+        tracking,
+        binned,
+        replays,
+        samples: n_samples,
+    } = pass;
     let poses = match model {
         // Only the tare reports: the joint states were read with the samples.
         Some(_) => PoseRecord::read(&bag_dir, "", &topics.diagnostics, &topics.status_name, &[])?,
@@ -1226,6 +1162,180 @@ pub fn report_recorded(
     })
 }
 
+/// What one pass over a recording gives for each window (in the order of the recorded
+/// conditions): its statistics, tracking, phase-binned trace and, on the built-in rig, its
+/// truth terms by replay; and the distinct samples of the recording. All a report needs of
+/// the samples: the shards of `robofly sweep --jobs` compute it for their own conditions, so
+/// that the merge only combines ([`WindowProducts`]).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct WindowPass {
+    /// Statistics of each window.
+    pub stats: Vec<WindowStats>,
+    /// Tracking of each window.
+    pub tracking: Vec<Result<analysis::tracking::Tracking, analysis::tracking::TrackingError>>,
+    /// Phase-binned trace of each window.
+    pub binned: Vec<Result<crate::report::Binned, crate::report::TraceError>>,
+    /// Truth terms of each window (the built-in rig's replay).
+    pub replays: Vec<Option<decompose::Replayed>>,
+    /// Distinct wrench samples of the recording.
+    pub samples: usize,
+}
+
+/// The pass over the recording in `bag_dir` for the windows of `recorded`.
+pub fn window_pass(
+    plan: &SweepPlan,
+    bag_dir: &Path,
+    topics: &crate::topics::Topics,
+    joint_topic: &str,
+    recorded: &[(usize, Recorded)],
+    built_in_rig: bool,
+) -> anyhow::Result<WindowPass> {
+    let bag_dir = bag_dir.to_path_buf();
+    let windows: Vec<analysis::tracking::WindowSpec> = recorded
+        .iter()
+        .map(|(i, rec)| analysis::tracking::WindowSpec {
+            condition: plan.conditions[*i].name.clone(),
+            file_index: rec.file_index,
+            from_ns: rec.window_ns.0,
+            to_ns: rec.window_ns.1,
+        })
+        .collect();
+    let momentum = rig_model::WingMomentum::new(&plan.rig)?;
+    // One pass over the recording: each window's statistics, its phase-binned trace and, for
+    // the built-in rig, its truth terms by replay, as soon as the window is complete.
+    let model = static_model(plan)?;
+    let frame = SensorToStroke::from_geometry(&rig_model::RigGeometry::new(&plan.rig));
+    let kept = plan.cfg.wingbeats.saturating_sub(plan.cfg.discard).max(1);
+    let spans: Vec<analysis::stream::WindowSpan> = recorded
+        .iter()
+        .map(|(_, rec)| analysis::stream::WindowSpan {
+            file_index: rec.file_index,
+            from_ns: rec.window_ns.0,
+            to_ns: rec.window_ns.1,
+        })
+        .collect();
+    let n = recorded.len();
+    let mut stats: Vec<Option<WindowStats>> = vec![None; n];
+
+    let mut binned: Vec<Option<Result<crate::report::Binned, crate::report::TraceError>>> =
+        Vec::new();
+    binned.resize_with(n, || None);
+    // The tracking pass (setpoints and joint states) and the window pass read the recording
+    // side by side, and the built-in rig's replays run beside the window pass on the windows
+    // it hands over (a short queue bounds the samples in flight); none depends on another's
+    // timing, and each result lands at its window's index.
+    // The replays, each as costly as the condition's run, are shared by one worker per core.
+    let workers = replay_workers();
+    let (replay_tx, replay_rx) =
+        std::sync::mpsc::sync_channel::<(usize, Vec<analysis::Sample>)>(workers + 1);
+    // Shared by the workers only: when the last one has ended (even by a panic) the queue is
+    // closed and the window pass stops handing windows over.
+    let replay_rx = std::sync::Arc::new(std::sync::Mutex::new(replay_rx));
+    let recorded_ref = &recorded;
+    let (tracking, streamed, replays) = std::thread::scope(|scope| {
+        let replayers: Vec<_> = (0..workers)
+            .map(|_| {
+                let replay_rx = replay_rx.clone();
+                scope.spawn(move || {
+                    let mut out: Vec<(usize, anyhow::Result<decompose::Replayed>)> = Vec::new();
+                    loop {
+                        // A poisoned lock: another worker panicked, which its join reports.
+                        let next = match replay_rx.lock() {
+                            Ok(rx) => rx.recv(),
+                            Err(_) => break,
+                        };
+                        let Ok((k, samples)) = next else { break };
+                        let (i, rec) = &recorded_ref[k];
+                        out.push((k, decompose::replay(plan, *i, rec, &samples)));
+                    }
+                    out
+                })
+            })
+            .collect();
+        drop(replay_rx);
+        let tracking = scope.spawn(|| {
+            analysis::tracking::track_windows(
+                &bag_dir,
+                &topics.joint_setpoints,
+                joint_topic,
+                &windows,
+                (1e9 / plan.rig.sensor.sample_rate_hz).round() as i64,
+                &momentum,
+            )
+        });
+        let streamed = analysis::stream::stream_windows(
+            &bag_dir,
+            &topics.wrench_batch,
+            model.is_some().then_some(joint_topic),
+            &spans,
+            |k, data| {
+                let (i, rec) = &recorded[k];
+                stats[k] = Some(window_stats(plan, *i, rec, data, model.as_ref())?);
+                if built_in_rig {
+                    // A closed queue means the replay workers ended by a panic, reported below.
+                    let _ = replay_tx.send((k, data.samples.to_vec()));
+                }
+                let w = crate::report::TraceWindow {
+                    condition: &plan.conditions[*i].name,
+                    samples: data.samples,
+                    window_ns: rec.window_ns,
+                    wingbeats: kept,
+                    joints: data.joints,
+                };
+                binned[k] = Some(crate::report::traces::bin(
+                    &w,
+                    crate::report::BINS,
+                    model.as_ref(),
+                    &frame,
+                ));
+                Ok(())
+            },
+        );
+        drop(replay_tx);
+        let tracking = tracking
+            .join()
+            .map_err(|_| anyhow::anyhow!("the tracking analysis panicked"))?;
+        // Each result at its window's index; of several errors the first window's.
+        let mut replays: Vec<Option<decompose::Replayed>> = Vec::new();
+        replays.resize_with(n, || None);
+        let mut first_error: Option<(usize, anyhow::Error)> = None;
+        for h in replayers {
+            let done = h
+                .join()
+                .map_err(|_| anyhow::anyhow!("the truth-term replay panicked"))?;
+            for (k, r) in done {
+                match r {
+                    Ok(d) => replays[k] = Some(d),
+                    Err(e) if first_error.as_ref().is_none_or(|(j, _)| k < *j) => {
+                        first_error = Some((k, e));
+                    }
+                    Err(_) => {}
+                }
+            }
+        }
+        let replays = match first_error {
+            Some((_, e)) => Err(e),
+            None => Ok(replays),
+        };
+        let streamed = streamed?;
+        anyhow::Ok((tracking?, streamed, replays?))
+    })?;
+    let n_samples = streamed.samples;
+    let stats: Vec<WindowStats> = stats.into_iter().flatten().collect();
+    let binned: Vec<_> = binned.into_iter().flatten().collect();
+    anyhow::ensure!(
+        stats.len() == n && binned.len() == n,
+        "the recording did not hand out every condition's window"
+    );
+    Ok(WindowPass {
+        stats,
+        tracking,
+        binned,
+        replays,
+        samples: n_samples,
+    })
+}
+
 /// Threads that replay conditions for the truth-term decomposition: one per core the
 /// process may use (at most 8).
 fn replay_workers() -> usize {
@@ -1317,7 +1427,7 @@ fn unix_s() -> u64 {
 
 /// What the analysis keeps of one condition's averaging window, computed once from its
 /// samples (and joint states) while the recording streams past ([`analysis::stream`]).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct WindowStats {
     /// Mean and quality of the window's samples.
     pub window: analysis::Window,
@@ -1743,6 +1853,35 @@ mod tests {
         };
         SweepPlan::from_parts(cfg, sim_rig::config::RigConfig::default(), "test".into())
             .expect("plan")
+    }
+
+    #[test]
+    fn a_run_folder_reproduces_its_plan_exactly() {
+        // What resume, merge and `robofly report` read back is what the run executed, to the
+        // bit: the rig (servo calibrations included), every condition's wingbeat and the
+        // timeline. Before, the calibrations' angles came back 1 ulp off, and a merge's
+        // truth-term replays differed from the shards' in the last digits.
+        let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/sweeps/seed.toml");
+        let a = SweepPlan::load(&src).expect("seed.toml");
+        let tmp = tempfile::tempdir().expect("tempdir");
+        let dir = tmp.path().join("run");
+        drop(SweepRun::create(SweepPlan::load(&src).expect("seed.toml"), &dir).expect("run"));
+        let b = SweepPlan::load_run_dir(&dir).expect("run folder");
+        assert_eq!(a.rig, b.rig);
+        assert_eq!(a.conditions.len(), b.conditions.len());
+        for (x, y) in a.conditions.iter().zip(&b.conditions) {
+            assert_eq!(
+                format!("{:?}", x.wingbeat),
+                format!("{:?}", y.wingbeat),
+                "{}",
+                x.name
+            );
+        }
+        assert_eq!(format!("{:?}", a.schedule), format!("{:?}", b.schedule));
+        assert_eq!(
+            a.robot_frequency_hz.to_bits(),
+            b.robot_frequency_hz.to_bits()
+        );
     }
 
     #[test]
