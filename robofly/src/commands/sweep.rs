@@ -314,6 +314,8 @@ fn run_jobs(args: &SweepArgs, plan: SweepPlan, kind: TransportKind) -> anyhow::R
             out.display()
         );
     }
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    let replay_share = (cores / n).max(1);
     let mut children = Vec::with_capacity(n);
     for k in 1..=n {
         let dir = shards_dir.join(format!("{k}-of-{n}"));
@@ -333,7 +335,9 @@ fn run_jobs(args: &SweepArgs, plan: SweepPlan, kind: TransportKind) -> anyhow::R
             ])
             .arg(&dir)
             .stdout(f.try_clone()?)
-            .stderr(f);
+            .stderr(f)
+            // The shards analyse their windows side by side: each its share of the cores.
+            .env(crate::sweep::REPLAY_WORKERS_ENV, replay_share.to_string());
         if kind == TransportKind::Iceoryx2 {
             // iceoryx2 services are shared by the host, not by a network namespace: each
             // shard's rig and controller in an iceoryx2 domain of their own.

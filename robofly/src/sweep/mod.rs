@@ -1336,10 +1336,19 @@ pub fn window_pass(
     })
 }
 
-/// Threads that replay conditions for the truth-term decomposition: one per core the
-/// process may use (at most 8).
+/// Environment variable that sets the number of truth-term replay workers (`robofly sweep
+/// --jobs N` gives each of its shards its share of the cores).
+pub const REPLAY_WORKERS_ENV: &str = "ROBOFLY_REPLAY_WORKERS";
+
+/// Threads that replay conditions for the truth-term decomposition: `ROBOFLY_REPLAY_WORKERS`,
+/// or one per core the process may use (at most 8).
 fn replay_workers() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get().clamp(1, 8))
+    std::env::var(REPLAY_WORKERS_ENV)
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+        .filter(|n| *n >= 1)
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, 8)
 }
 
 /// The joint-state topic a recording carries: the batches a sweep records, or — in a bag of
