@@ -69,6 +69,10 @@ fn two_shards_merged_equal_the_unsharded_sweep() {
         assert_eq!(complete(&a), vec![0, 2]);
         assert_eq!(complete(&b), vec![1, 3]);
         assert_eq!(read(a.join("shard")), "1/2\n");
+        // Each shard left its analysed windows for the merge.
+        for dir in [&a, &b] {
+            assert!(dir.join(robofly::sweep::products::FILE).is_file());
+        }
 
         // Incomplete or overlapping sets of shards are refused, naming what is wrong.
         let e = robofly(&["merge", "--out", &s(&d("m1")), &s(&a)]).expect_err("one shard");

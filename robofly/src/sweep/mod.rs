@@ -1015,14 +1015,26 @@ pub fn report_recorded(
     let pass = notes.precomputed.and_then(|p| p.for_recording(&recorded));
     let pass = match pass {
         Some(p) => p,
-        None => window_pass(
-            plan,
-            &bag_dir,
-            topics,
-            &joint_topic,
-            &recorded,
-            notes.built_in_rig,
-        )?,
+        None => {
+            let p = window_pass(
+                plan,
+                &bag_dir,
+                topics,
+                &joint_topic,
+                &recorded,
+                notes.built_in_rig,
+            )?;
+            if notes.shard.is_some() && !notes.reanalysis {
+                // A shard (`--shard I/N`, e.g. one task of an array job) leaves its analysed
+                // windows for the merge.
+                if let Err(e) = products::WindowProducts::new(&bag_dir, &recorded, p.clone())
+                    .and_then(|w| w.write(out_dir))
+                {
+                    tracing::warn!("the shard's window products were not written: {e:#}");
+                }
+            }
+            p
+        }
     };
     let WindowPass {
         stats,
