@@ -1178,7 +1178,7 @@ pub fn report_recorded(
 /// conditions): its statistics, tracking, phase-binned trace and, on the built-in rig, its
 /// truth terms by replay; and the distinct samples of the recording. All a report needs of
 /// the samples: the shards of `robofly sweep --jobs` compute it for their own conditions, so
-/// that the merge only combines ([`WindowProducts`]).
+/// that the merge only combines ([`products::WindowProducts`]).
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct WindowPass {
     /// Statistics of each window.

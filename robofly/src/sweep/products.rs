@@ -28,7 +28,7 @@ const FORMAT: u32 = 1;
 /// One folder's window products.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct WindowProducts {
-    /// [`FORMAT`].
+    /// The layout version (1).
     pub format: u32,
     /// The bag files they come from: name and size (bytes).
     pub bag_files: Vec<(String, u64)>,
