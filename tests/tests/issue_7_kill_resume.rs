@@ -44,15 +44,7 @@ fn child_main() -> bool {
         ros_args: None,
         security: Default::default(),
     };
-    let code = match robofly::commands::sweep::run(&args) {
-        Ok(()) => 0,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            e.downcast_ref::<robofly::commands::sweep::SweepFailure>()
-                .map_or(1, |f| i32::from(f.exit_code()))
-        }
-    };
-    std::process::exit(code);
+    role_support::exit_as_robofly(robofly::commands::sweep::run(&args))
 }
 
 /// Start the sweep in a child process in a private network namespace.

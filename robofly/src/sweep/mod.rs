@@ -867,12 +867,7 @@ impl SweepRun {
     /// Close the bag and analyse and report every complete condition (a partial report when
     /// not all are).
     pub fn finish(mut self, ex: Execution) -> anyhow::Result<SweepOutcome> {
-        let bag = self.bag.take().expect("the bag is open until finish");
-        let summary = bag.finish()?;
-        let mut complete: Vec<usize> = self.done_before.clone();
-        complete.extend(&ex.completed);
-        complete.sort_unstable();
-        complete.dedup();
+        let (bag_dir, complete) = self.close_bag(&ex)?;
         // A merge combines what its shards analysed, when they all did for this recording.
         let precomputed = if self.shard_dirs.is_empty() {
             None
@@ -895,7 +890,7 @@ impl SweepRun {
         report_recorded(
             &self.plan,
             &self.out_dir,
-            &summary.dir,
+            &bag_dir,
             &self.topics,
             Recording::Complete(complete),
             &notes,
@@ -905,6 +900,18 @@ impl SweepRun {
 }
 
 impl SweepRun {
+    /// Finish the bag; returns its folder and the conditions complete in it (those of an
+    /// earlier, interrupted run and those of `ex`), in order.
+    fn close_bag(&mut self, ex: &Execution) -> anyhow::Result<(PathBuf, Vec<usize>)> {
+        let bag = self.bag.take().expect("the bag is open until finish");
+        let summary = bag.finish()?;
+        let mut complete: Vec<usize> = self.done_before.clone();
+        complete.extend(&ex.completed);
+        complete.sort_unstable();
+        complete.dedup();
+        Ok((summary.dir, complete))
+    }
+
     /// Finish the bag and analyse its windows without reporting: for a shard of `robofly
     /// sweep --jobs`, whose merge combines the shards' window products
     /// ([`products::WindowProducts`], written into the folder) instead of reading every sample
@@ -912,33 +919,28 @@ impl SweepRun {
     /// recording itself (and reports the failure). Returns the conditions complete in the
     /// folder and the execution.
     pub fn finish_unanalysed(mut self, ex: Execution) -> anyhow::Result<(usize, Execution)> {
-        let bag = self.bag.take().expect("the bag is open until finish");
-        let summary = bag.finish()?;
-        let mut complete: Vec<usize> = self.done_before.clone();
-        complete.extend(&ex.completed);
-        complete.sort_unstable();
-        complete.dedup();
+        let (bag_dir, complete) = self.close_bag(&ex)?;
         let stale = self.out_dir.join(products::FILE);
         if stale.exists() {
             std::fs::remove_file(&stale)
                 .with_context(|| format!("removing {}", stale.display()))?;
         }
         let analysed = (|| -> anyhow::Result<()> {
-            let files = complete_conditions(&summary.dir)?;
+            let files = complete_conditions(&bag_dir)?;
             let recorded: Vec<(usize, Recorded)> = complete
                 .iter()
                 .filter_map(|i| files.get(i).map(|r| (*i, *r)))
                 .collect();
-            let joint_topic = recorded_joint_topic(&summary.dir, &self.topics)?;
+            let joint_topic = recorded_joint_topic(&bag_dir, &self.topics)?;
             let pass = window_pass(
                 &self.plan,
-                &summary.dir,
+                &bag_dir,
                 &self.topics,
                 &joint_topic,
                 &recorded,
                 !self.external_rig,
             )?;
-            products::WindowProducts::new(&summary.dir, &recorded, pass)?.write(&self.out_dir)
+            products::WindowProducts::new(&bag_dir, &recorded, pass)?.write(&self.out_dir)
         })();
         if let Err(e) = analysed {
             tracing::warn!("the shard's windows were not analysed ({e:#}); the merge will");

@@ -171,14 +171,4 @@ impl Precomputed {
         }
         Some(pass)
     }
-
-    /// Conditions covered.
-    pub fn len(&self) -> usize {
-        self.by_condition.len()
-    }
-
-    /// Whether no condition is covered.
-    pub fn is_empty(&self) -> bool {
-        self.by_condition.is_empty()
-    }
 }

@@ -31,7 +31,12 @@ pub fn run_role(args: &str) -> ! {
     let args = args.strip_suffix('\t').unwrap_or(args);
     let argv = std::iter::once("robofly").chain(args.split('\t'));
     let cli = robofly::cli::Cli::parse_from(argv);
-    let code = match robofly::commands::run(cli.command) {
+    exit_as_robofly(robofly::commands::run(cli.command))
+}
+
+/// Exit as `robofly` does with `result`: 0, or the error on stderr and its exit code.
+pub fn exit_as_robofly(result: anyhow::Result<()>) -> ! {
+    let code = match result {
         Ok(()) => 0,
         Err(e) => {
             eprintln!("error: {e:#}");
