@@ -33,6 +33,7 @@ pub struct WindowSpan {
 pub mod corrections;
 pub mod decomposition;
 pub mod drift;
+pub mod reference;
 pub mod static_load;
 pub mod stream;
 pub mod time_base;
@@ -84,8 +85,9 @@ pub enum AnalysisError {
     NoBaseline,
 }
 
-/// Sensor-frame → stroke-plane-frame transformation of a wrench, moments about the midpoint
-/// of the wing joints (the rig origin).
+/// Sensor-frame → stroke-plane-frame transformation of a wrench, moments about a reference
+/// point: the midpoint of the wing joints (the rig origin) unless [`SensorToStroke::about`]
+/// moves it ([`reference`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorToStroke {
     /// Sensor axes in rig coordinates (columns).
@@ -94,24 +96,36 @@ pub struct SensorToStroke {
     pub sensor_origin_m: Vector3<f64>,
     /// Rig → stroke-plane rotation.
     pub rig_to_stroke: Matrix3<f64>,
+    /// The moment reference point in rig coordinates (m); zero: the rig origin.
+    pub reference_rig_m: Vector3<f64>,
 }
 
 impl SensorToStroke {
-    /// From the simulated rig's geometry (the real rig's is configured the same way).
+    /// From the simulated rig's geometry (the real rig's is configured the same way); moments
+    /// about the rig origin.
     pub fn from_geometry(g: &rig_model::RigGeometry) -> Self {
         SensorToStroke {
             sensor_axes: g.sensor_axes,
             sensor_origin_m: g.sensor_origin,
             rig_to_stroke: g.stroke_to_rig.transpose(),
+            reference_rig_m: Vector3::zeros(),
+        }
+    }
+
+    /// The same transformation with moments about `point_rig_m` (rig coordinates, m).
+    pub fn about(self, point_rig_m: Vector3<f64>) -> Self {
+        SensorToStroke {
+            reference_rig_m: point_rig_m,
+            ..self
         }
     }
 
     /// `[Fx, Fy, Fz, Mx, My, Mz]` measured by the sensor (its axes, about its origin) → the
-    /// load the wings exert, stroke-plane axes, about the rig origin.
+    /// load the wings exert, stroke-plane axes, about the reference point.
     pub fn apply(&self, w: &[f64; 6]) -> Wrench {
         let f_rig = self.sensor_axes * Vector3::new(w[0], w[1], w[2]);
-        let m_rig =
-            self.sensor_axes * Vector3::new(w[3], w[4], w[5]) + self.sensor_origin_m.cross(&f_rig);
+        let arm = self.sensor_origin_m - self.reference_rig_m;
+        let m_rig = self.sensor_axes * Vector3::new(w[3], w[4], w[5]) + arm.cross(&f_rig);
         Wrench {
             force_n: self.rig_to_stroke * f_rig,
             moment_nm: self.rig_to_stroke * m_rig,
@@ -268,7 +282,8 @@ pub struct ConditionResult {
     pub target: f64,
     /// Scale applied to the deviation by the rig-limit check (1 = as requested).
     pub applied_scale: f64,
-    /// Mean measured robot load, stroke-plane frame, about the joint midpoint (N, N·m).
+    /// Mean measured robot load, stroke-plane frame, about the sweep's moment reference
+    /// point (the joint midpoint unless the sweep moves it: [`reference`]) (N, N·m).
     pub robot_mean: [f64; 6],
     /// Measured ΔF*, ΔM* relative to the baseline, at fly scale (seed units).
     pub measured_star: [f64; 6],
@@ -288,6 +303,10 @@ pub struct ConditionResult {
     /// Static load and drift taken out of the measurement (`robot_mean` and `measured_star`
     /// are after them).
     pub corrections: corrections::Corrections,
+    /// With a moment reference other than the joint midpoint: ΔM*_y about the joint midpoint,
+    /// measured and quasi-steady (seed units), beside the reference point's in the six columns.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub my_about_joints: Option<[f64; 2]>,
 }
 
 /// Per-condition inputs to [`analyse`].
@@ -361,6 +380,7 @@ pub fn analyse(
                 time_base: None,
                 tracking: None,
                 corrections: corrections::Corrections::default(),
+                my_about_joints: None,
             }
         })
         .collect())

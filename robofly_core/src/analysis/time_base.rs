@@ -14,7 +14,10 @@
 //! joint midpoint (M_x, M_z) are comparable under the moment ratio.
 
 use kinematics::quasi_steady::QsConfig;
+use nalgebra::Vector3;
 use rig_model::{RigGeometry, RigHardware};
+
+use super::reference::MomentReference;
 use scaling::{Fluid, Reynolds, Scale, ScalingError, ScalingPair};
 use serde::Serialize;
 
@@ -92,6 +95,31 @@ pub fn fly_prediction_config(rig: &impl RigHardware, pair: &ScalingPair) -> QsCo
     c.geometry.right_joint_body_m = joint / pair.length_ratio();
     c.reference_point_body_m = None;
     c
+}
+
+/// [`fly_prediction_config`] with its moments about `reference`: the fly's joint midpoint plus
+/// the point's offset in the fly's wing lengths — the same point of the fly as
+/// [`rig_reference_m`] is of the rig.
+pub fn fly_prediction_config_about(
+    rig: &impl RigHardware,
+    pair: &ScalingPair,
+    reference: &MomentReference,
+) -> QsConfig {
+    let mut c = fly_prediction_config(rig, pair);
+    if !reference.is_joint_midpoint() {
+        c.reference_point_body_m = Some(
+            c.geometry.joint_midpoint_body_m()
+                + Vector3::from(reference.from_joints_r) * c.planform.length_m,
+        );
+    }
+    c
+}
+
+/// The moment reference point of `reference` on the rig: the rig's joint midpoint plus the
+/// offset in the rig's wing lengths, rig coordinates (m).
+pub fn rig_reference_m(rig: &impl RigHardware, reference: &MomentReference) -> Vector3<f64> {
+    RigGeometry::new(rig).body.joint_midpoint_body_m()
+        + Vector3::from(reference.from_joints_r) * rig.wing().planform.length_m
 }
 
 /// The time base of a sweep as reported in `report.md`, `results.json` and `results.csv`: the
@@ -372,6 +400,70 @@ mod tests {
             let off = (d.to_array()[axis] / a[axis] - 1.0).abs();
             assert!(off > 0.05, "{maneuver}: default joints off by only {off}");
         }
+    }
+
+    /// A moment reference off the joints is the same point of the fly and of the rig: the
+    /// rig's quasi-steady ΔM about [`rig_reference_m`] scaled by the pair is the prediction's
+    /// about [`fly_prediction_config_about`]'s point (1e-9), and differs from the one about
+    /// the joints by `−p × ΔF`.
+    #[test]
+    fn reference_point_is_the_same_point_of_fly_and_rig() {
+        use kinematics::fit::periodic_closure;
+        use kinematics::maneuver::{
+            GenerateOptions, Maneuver, ManeuverModel, ManeuverRequest, Strength,
+        };
+        use kinematics::quasi_steady::{BodyMotion, QsModel};
+        let rig = RigConfig::ideal_quasi_steady();
+        let pair = rig_pair(&rig, 189.0, 0.26).unwrap();
+        let reference = MomentReference {
+            name: "c.g. (test)".into(),
+            from_joints_r: [-0.05, 0.0, 0.3],
+        };
+        let model = ManeuverModel::seed_default();
+        let global = periodic_closure(&model.global).unwrap();
+        let mut robot_cfg = sim_rig::loads::LoadModel::qs_config(&rig);
+        robot_cfg.reference_point_body_m = Some(rig_reference_m(&rig, &reference));
+        let robot = QsModel::new(robot_cfg).unwrap();
+        let mut fly_cfg = fly_prediction_config_about(&rig, &pair, &reference);
+        fly_cfg.planform = rig
+            .wing
+            .planform
+            .clone()
+            .scaled_to_length(rig.wing.planform.length_m / pair.length_ratio());
+        let fly = QsModel::new(fly_cfg.clone()).unwrap();
+        fly_cfg.reference_point_body_m = None;
+        let fly_joints = QsModel::new(fly_cfg).unwrap();
+        let increment = |m: &QsModel, wb: &kinematics::wingbeat::Wingbeat, f: f64| {
+            let mean = |wb: &kinematics::wingbeat::Wingbeat| {
+                let mut wb = wb.clone();
+                wb.frequency_hz = f;
+                m.wingbeat_average(&wb, 500, &BodyMotion::STATIONARY)
+                    .total()
+            };
+            mean(wb) - mean(&global)
+        };
+        let req = ManeuverRequest::single(Maneuver::FxForward, Strength::FractionOfMax(1.0));
+        let wb = model
+            .generate(&req, &GenerateOptions::default())
+            .unwrap()
+            .wingbeat;
+        let k = pair.robot.r2_sq / pair.fly.r2_sq;
+        let r = increment(&robot, &wb, 0.26);
+        let f = increment(&fly, &wb, 189.0) * (1.0 / k);
+        let my_robot = r.moment_nm.y / pair.moment_ratio();
+        assert!(
+            (my_robot - f.moment_nm.y).abs() < 1e-9 * f.moment_nm.y.abs(),
+            "{my_robot} vs {}",
+            f.moment_nm.y
+        );
+        // About the joints the same wingbeat's ΔM_y differs by (p × ΔF)_y, p in metres.
+        let j = increment(&fly_joints, &wb, 189.0) * (1.0 / k);
+        let p = Vector3::from(reference.from_joints_r)
+            * (rig.wing.planform.length_m / pair.length_ratio());
+        let shifted = super::super::reference::about(&j, &p);
+        assert!((shifted.moment_nm.y - f.moment_nm.y).abs() < 1e-9 * f.moment_nm.y.abs());
+        let change = (j.moment_nm.y / f.moment_nm.y - 1.0).abs();
+        assert!(change > 0.05, "the point moves ΔM_y by only {change}");
     }
 
     /// The prediction's joints sit at the rig's spacing scaled by the length ratio.

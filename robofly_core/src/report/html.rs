@@ -139,7 +139,7 @@ pub fn render(report: &Report) -> Result<String, ReportError> {
 const UNITS_NOTE: &str = "Fly scale, seed units (§9.1): F* = F / (m<sub>fly</sub> f² L<sub>w</sub>[mm]), \
 M* = M[N·mm] / (m<sub>fly</sub> f² L<sub>w</sub>[mm]²), with m<sub>fly</sub> = 1.85·10⁻⁶ kg, L<sub>w</sub> = 3 mm and \
 the fly's wingbeat frequency f; the robot's loads are divided by the quasi-steady force (moment) ratio at the \
-run's robot frequency. Stroke-plane frame, moments about the midpoint of the wing joints.";
+run's robot frequency. Stroke-plane frame, moments about the reference point the header names.";
 
 fn phase_line(label: &str, color: RGBColor, t: &Trace, v: &[[f64; 6]], k: usize) -> Line {
     Line::new(

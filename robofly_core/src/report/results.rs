@@ -242,7 +242,40 @@ pub fn markdown(results: &[ConditionResult], header: &[String]) -> String {
         }
         let _ = writeln!(s);
     }
+    s.push_str(&about_joints_markdown(results));
     s.push_str(&tracking_markdown(results));
+    s
+}
+
+/// With a moment reference other than the joint midpoint (the header names it): ΔM*_y about
+/// both points, measured and quasi-steady, per condition; empty otherwise.
+pub fn about_joints_markdown(results: &[ConditionResult]) -> String {
+    let mut s = String::new();
+    if results.iter().all(|r| r.my_about_joints.is_none()) {
+        return s;
+    }
+    let _ = writeln!(
+        s,
+        "## ΔM*_y about the reference point and about the joint midpoint\n\n\
+         The same measurements and predictions; only the point the moments are taken about \
+         differs (`M' = M − p × F`, so a vertical offset Δz moves ΔM_y by −Δz·ΔF_x).\n\n\
+         | condition | meas (ref.) | QS (ref.) | meas/QS (ref.) | meas (joints) | QS (joints) | meas/QS (joints) |\n\
+         |---|---:|---:|---:|---:|---:|---:|"
+    );
+    for r in results {
+        let Some([mj, qj]) = r.my_about_joints else {
+            continue;
+        };
+        let (m, q) = (r.measured_star[4], r.predicted_star[4]);
+        let _ = writeln!(
+            s,
+            "| {} | {m:.3e} | {q:.3e} | {} | {mj:.3e} | {qj:.3e} | {} |",
+            r.name,
+            ratio(m, q),
+            ratio(mj, qj)
+        );
+    }
+    let _ = writeln!(s);
     s
 }
 

@@ -12,6 +12,7 @@ use kinematics::maneuver::{
 use kinematics::wingbeat::{Angle, Wingbeat};
 use serde::{Deserialize, Serialize};
 
+use crate::analysis::reference::MomentReference;
 pub use crate::analysis::time_base::{DEFAULT_ROBOT_FREQUENCY_HZ, FrequencySource};
 use robofly_io::transport::TransportKind;
 
@@ -167,6 +168,10 @@ pub struct SweepConfig {
     /// removed linearly in rig time between consecutive repeats. 0: no repeats, no drift
     /// correction. Default [`DEFAULT_DRIFT_BLOCK`].
     pub drift_block: usize,
+    /// The point the moments are taken about, measured and predicted alike (`[moment_reference]`:
+    /// `name`, `from_joints_R`); default the midpoint of the wing joints.
+    #[serde(skip_serializing_if = "MomentReference::is_joint_midpoint")]
+    pub moment_reference: MomentReference,
 }
 
 /// Default maneuver conditions per drift block. A repeat of the baseline costs one condition
@@ -202,6 +207,7 @@ impl Default for SweepConfig {
             flagged_windows: "exclude".into(),
             static_load: "model".into(),
             drift_block: DEFAULT_DRIFT_BLOCK,
+            moment_reference: MomentReference::default(),
         }
     }
 }
@@ -279,6 +285,7 @@ impl SweepConfig {
             ));
         }
         crate::analysis::static_load::StaticLoadMode::from_key(&self.static_load)?;
+        self.moment_reference.validate()?;
         if self.drift_block > MAX_DRIFT_BLOCK {
             return Err(format!(
                 "drift_block = {} must be in 0..={MAX_DRIFT_BLOCK} (maneuver conditions between \

@@ -100,6 +100,22 @@ pub(super) fn pending_of(n: usize, done: &[usize], shard: Option<Shard>) -> Vec<
 }
 
 impl SweepPlan {
+    /// Sensor → stroke-plane frame of the analysis, moments about the sweep's reference point
+    /// on the rig ([`crate::analysis::reference`]).
+    pub fn frame(&self) -> crate::analysis::SensorToStroke {
+        crate::analysis::SensorToStroke::from_geometry(&rig_model::RigGeometry::new(&self.rig))
+            .about(time_base::rig_reference_m(
+                &self.rig,
+                &self.cfg.moment_reference,
+            ))
+    }
+
+    /// The quasi-steady prediction's configuration: the fly with the rig's joint spacing,
+    /// moments about the same point of the fly as [`SweepPlan::frame`]'s of the rig.
+    pub fn prediction_config(&self) -> kinematics::quasi_steady::QsConfig {
+        time_base::fly_prediction_config_about(&self.rig, &self.pair, &self.cfg.moment_reference)
+    }
+
     /// Load a sweep file and the rig configuration it names (relative to it); every error
     /// names the file and the key.
     pub fn load(sweep_file: &Path) -> anyhow::Result<Self> {

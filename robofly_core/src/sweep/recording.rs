@@ -8,8 +8,7 @@ use std::path::Path;
 use kinematics::nondim::NondimScales;
 
 use crate::analysis::static_load::PoseRecord;
-use crate::analysis::time_base;
-use crate::analysis::{self, ConditionResult, SensorToStroke};
+use crate::analysis::{self, ConditionResult};
 use robofly_io::transport::WriterId;
 
 use super::outcome::SweepOutcome;
@@ -229,6 +228,11 @@ fn run_header(
         ),
         format!("time base: {}", plan.time_base.summary()),
         format!(
+            "frame: stroke plane (x forward, y right, z down: the seed's §4 axes); {}; the \
+             quasi-steady prediction about the same point of the fly",
+            plan.cfg.moment_reference.describe()
+        ),
+        format!(
             "{} wingbeats per condition, the first {} discarded; recording: {}",
             plan.cfg.wingbeats,
             plan.cfg.discard,
@@ -363,9 +367,9 @@ pub(super) fn html_report(
             .iter()
             .map(|m| m.name().to_string())
             .collect(),
-        qs: time_base::fly_prediction_config(&plan.rig, &plan.pair),
+        qs: plan.prediction_config(),
         fly: crate::report::FlyScale {
-            frame: SensorToStroke::from_geometry(&rig_model::RigGeometry::new(&plan.rig)),
+            frame: plan.frame(),
             force_ratio: plan.pair.force_ratio(),
             moment_ratio: plan.pair.moment_ratio(),
             scales: NondimScales::fly(plan.fly_frequency_hz),

@@ -52,7 +52,7 @@ pub fn window_pass(
     // One pass over the recording: each window's statistics, its phase-binned trace and, for
     // the built-in rig, its truth terms by replay, as soon as the window is complete.
     let model = static_model(plan)?;
-    let frame = SensorToStroke::from_geometry(&rig_model::RigGeometry::new(&plan.rig));
+    let frame = plan.frame();
     let kept = plan.cfg.wingbeats.saturating_sub(plan.cfg.discard).max(1);
     let spans: Vec<WindowSpan> = recorded.iter().map(|(_, rec)| *rec).collect();
     let n = recorded.len();
@@ -302,7 +302,7 @@ pub fn analyse_windows(
     use analysis::drift::{DriftPoint, linear_drift};
     use analysis::static_load::{self as sl, StaticLoadMode};
     // The fly of the prediction has the rig's joint spacing relative to the wing length.
-    let qs = QsModel::new(time_base::fly_prediction_config(&plan.rig, &plan.pair))?;
+    let qs = QsModel::new(plan.prediction_config())?;
     let n_qs = 1000;
     let mode = StaticLoadMode::from_key(&plan.cfg.static_load).map_err(anyhow::Error::msg)?;
     let model = static_model(plan)?;
@@ -396,7 +396,7 @@ pub fn analyse_windows(
             }
         }
     }
-    let frame = SensorToStroke::from_geometry(&rig_model::RigGeometry::new(&plan.rig));
+    let frame = plan.frame();
     let (fr, mr) = (plan.pair.force_ratio(), plan.pair.moment_ratio());
     let scales = NondimScales::fly(plan.fly_frequency_hz);
     let mut results = analysis::analyse(&inputs, &frame, fr, mr, &scales)?;
@@ -438,6 +438,7 @@ pub fn analyse_windows(
             r.measured_star = [f64::NAN; 6];
         }
     }
+    about_joints(plan, complete, &mut results, inputs, n_qs)?;
     for (r, t) in results.iter_mut().zip(tracking) {
         r.time_base = Some(plan.time_base);
         match t {
@@ -446,4 +447,39 @@ pub fn analyse_windows(
         }
     }
     Ok(results)
+}
+
+/// With a moment reference other than the joint midpoint, ΔM*_y about the joint midpoint
+/// beside it: the same corrected means in the rig-origin frame, the prediction about the fly's
+/// joint midpoint; NaN where the measurement is excluded.
+fn about_joints(
+    plan: &SweepPlan,
+    complete: &[(usize, WindowSpan)],
+    results: &mut [ConditionResult],
+    mut inputs: Vec<ConditionInput>,
+    n_qs: usize,
+) -> anyhow::Result<()> {
+    if plan.cfg.moment_reference.is_joint_midpoint() {
+        return Ok(());
+    }
+    let (fr, mr) = (plan.pair.force_ratio(), plan.pair.moment_ratio());
+    let scales = NondimScales::fly(plan.fly_frequency_hz);
+    let qs = QsModel::new(time_base::fly_prediction_config(&plan.rig, &plan.pair))?;
+    for (input, (i, _)) in inputs.iter_mut().zip(complete) {
+        let c = &plan.conditions[*i];
+        input.predicted_fly = qs
+            .wingbeat_average(&c.wingbeat, n_qs, &BodyMotion::STATIONARY)
+            .total();
+    }
+    let frame = SensorToStroke::from_geometry(&rig_model::RigGeometry::new(&plan.rig));
+    let mid = analysis::analyse(&inputs, &frame, fr, mr, &scales)?;
+    for (r, m) in results.iter_mut().zip(mid) {
+        let measured = if r.excluded.is_some() {
+            f64::NAN
+        } else {
+            m.measured_star[4]
+        };
+        r.my_about_joints = Some([measured, m.predicted_star[4]]);
+    }
+    Ok(())
 }
