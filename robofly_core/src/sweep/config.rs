@@ -531,7 +531,7 @@ mod tests {
         assert!(e.to_string().contains("wingbeat"));
     }
 
-    /// The probe list of issue 7: each absurd value is refused with its key named.
+    /// A probe list of absurd values: each is refused with its key named.
     #[test]
     fn issue_7_absurd_values_are_refused_naming_the_key() {
         let cases = [
@@ -554,7 +554,7 @@ mod tests {
         assert!(SweepConfig::from_toml_str("name = \"ok-1.2_x\"", "probe.toml").is_ok());
     }
 
-    /// Issue 9: the seed's protocol file expands to 8 maneuvers × 20 steps × 4 variants = 640
+    /// The seed's protocol file expands to 8 maneuvers × 20 steps × 4 variants = 640
     /// maneuver conditions plus the baseline; each maneuver's steps run uniformly from 0 to
     /// its rig-limited factor of §10.2.
     #[test]
