@@ -9,8 +9,8 @@ drive   --out F             : against a running real-time `robofly rig`: read /t
                               late joiner (TransientLocal), command a move to a pose and hold it
                               (joint states recorded), then call the Trigger services tare, park
                               and emergency_stop and read /diagnostics after them.
-clock   --out F             : a use_sim_time node: record /clock and the joint-state stamps
-                              until SIGINT/SIGTERM.
+clock   --out F             : a use_sim_time node: once matched (then F.ready exists),
+                              record /clock and the joint-state stamps until SIGINT/SIGTERM.
 
 Services use the ROS 2 naming on the wire (rq/<name>Request, rr/<name>Reply) with plain
 DataWriter/DataReader: Cyclone's Python API cannot set the RTPS related_sample_identity that
@@ -404,6 +404,15 @@ def clock(args):
     # Reliable: every sample stamp arrives (a lock-step rig waits for this reader too).
     js = DataReader(dp, Topic(dp, f"rt{args.namespace}/joint_states", JointState),
                     qos=reliable(10000))
+    # Ready only once both readers have matched the rig's writers: whatever starts the run
+    # after `OUT.ready` exists cannot outpace this node's discovery.
+    deadline = time.time() + 60
+    while not (clk.get_matched_publications() and js.get_matched_publications()):
+        if stop or time.time() > deadline:
+            sys.exit("cyclone clock: the rig's /clock and joint states not matched within 60 s")
+        time.sleep(0.01)
+    with open(args.out + ".ready", "w") as f:
+        f.write("matched\n")
     clocks, stamps = [], []
     while not stop:
         clocks += [ns(s.clock) for s in take_valid(clk, 10000)]

@@ -310,9 +310,11 @@ fn a_lock_step_rig_with_an_external_sweep_and_a_sim_time_node() {
         )
         .unwrap();
         let clock = tmp.path().join("clock.json");
-        // The downstream job: a use_sim_time node listening while the sweep runs.
+        // The downstream job: a use_sim_time node listening while the sweep runs, started
+        // once it has matched the rig (its `.ready` file), so that it sees the whole run.
         let job = format!(
             "{py:?} {script:?} clock --out {clock:?} & l=$!; \
+             until [ -e {clock:?}.ready ]; do kill -0 $l || exit 8; sleep 0.05; done; \
              robofly sweep {sweep:?} --external-rig -q --out {out:?} \
              --ros-args -p use_sim_time:=true; s=$?; kill -TERM $l; wait $l || s=9; exit $s",
             py = py.display().to_string(),
@@ -389,13 +391,35 @@ fn a_lock_step_rig_with_an_external_sweep_and_a_sim_time_node() {
 
         let counts = topic_counts(&tmp.path().join("bag"));
         assert_eq!(counts.get("/tf_static"), Some(&1), "{counts:?}");
-        // At least one batch per LOCK_STEP_BATCH samples of the rig time /clock spanned
-        // (partial batches, published when the rig waits, only add to it).
-        let batch_ns = robofly_core::rig::node::LOCK_STEP_BATCH as f64 * 1e6;
-        let at_least = (span / batch_ns).floor() as u64;
+        // The recorder's bag holds every 1 ms sample of the rig time /clock spanned, or says
+        // which never arrived: a sample the transport lost is counted, never silently missing.
+        let samples: Vec<i64> = robofly_core::analysis::read_samples_by_file(
+            &tmp.path().join("bag"),
+            "/robofly/wrench_batch",
+        )
+        .unwrap()
+        .concat()
+        .iter()
+        .map(|s| s.t_ns)
+        .collect();
+        let missing: i64 = samples
+            .windows(2)
+            .map(|w| (w[1] - w[0]) / 1_000_000 - 1)
+            .filter(|m| *m > 0)
+            .sum();
+        let reported = if missing == 0 {
+            "lost: none".to_string()
+        } else {
+            format!("lost: {missing} wrench samples in")
+        };
         assert!(
-            at_least >= 10 && counts["/robofly/wrench_batch"] >= at_least,
-            "{at_least} {counts:?}"
+            log.contains(&reported),
+            "{reported:?} not in the recorder's report: {log}"
+        );
+        assert!(
+            span > 10e9 && (samples.len() as i64 + missing) as f64 >= span / 1e6,
+            "{} samples + {missing} lost for {span} ns of /clock",
+            samples.len()
         );
     });
 }

@@ -52,6 +52,87 @@ pub fn fault_in(d: &DiagnosticArray, status_name: &str) -> Option<Fault> {
         })
 }
 
+/// Which rig samples a batch topic delivered: the `[first_index, first_index + len)` of
+/// every batch, so that samples the transport lost are counted, not silently missing.
+#[derive(Debug, Default)]
+pub struct Coverage {
+    ranges: Vec<(u64, u64)>,
+}
+
+/// Samples missing between the first and the last one a topic delivered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Missing {
+    /// Samples not delivered (count).
+    pub samples: u64,
+    /// Runs of consecutive missing samples (count).
+    pub gaps: usize,
+    /// Index of the first missing sample.
+    pub first_index: u64,
+}
+
+impl Coverage {
+    /// A batch of `len` samples from `first_index` arrived.
+    pub fn add(&mut self, first_index: u64, len: usize) {
+        if len > 0 {
+            self.ranges
+                .push((first_index, first_index.saturating_add(len as u64)));
+        }
+    }
+
+    /// What is missing between the first and the last sample delivered (batches may arrive
+    /// out of order or twice); `None` if nothing is.
+    pub fn missing(&self) -> Option<Missing> {
+        let mut r = self.ranges.clone();
+        r.sort_unstable();
+        let mut out: Option<Missing> = None;
+        let mut end = r.first()?.1;
+        for &(a, b) in &r[1..] {
+            if a > end {
+                let m = out.get_or_insert(Missing {
+                    samples: 0,
+                    gaps: 0,
+                    first_index: end,
+                });
+                m.samples += a - end;
+                m.gaps += 1;
+            }
+            end = end.max(b);
+        }
+        out
+    }
+}
+
+/// `none`, or what never arrived per batch topic (also said on stderr).
+fn lost_report(topics: &[(&str, &Coverage)]) -> String {
+    let mut lost = Vec::new();
+    for (what, cov) in topics {
+        if let Some(m) = cov.missing() {
+            let line = format!(
+                "{} {what} samples in {} gaps (the first at rig sample {}) never arrived",
+                m.samples, m.gaps, m.first_index
+            );
+            let _ = writeln!(std::io::stderr(), "robofly record: LOST: {line}");
+            lost.push(line);
+        }
+    }
+    if lost.is_empty() {
+        "none".into()
+    } else {
+        lost.join("; ")
+    }
+}
+
+/// The rig's status as the summary line gives it.
+fn status_text(fault: Option<&Fault>, last_level: Option<u8>) -> String {
+    match (fault, last_level) {
+        (Some(f), _) => format!("fault at t = {:.6} s: {}", f.t_ns as f64 * 1e-9, f.what),
+        (None, Some(DiagnosticStatus::OK)) => "OK".into(),
+        (None, Some(DiagnosticStatus::WARN)) => "WARN".into(),
+        (None, Some(l)) => format!("level {l}"),
+        (None, None) => "never reported".into(),
+    }
+}
+
 struct Channel<M: RosMessage> {
     topic: String,
     sub: Box<dyn Subscriber<M>>,
@@ -172,9 +253,18 @@ pub fn run(args: &RecordArgs) -> anyhow::Result<()> {
     );
     let mut fault: Option<Fault> = None;
     let mut last_level: Option<u8> = None;
+    let (mut wrench_cov, mut joint_cov) = (Coverage::default(), Coverage::default());
     while !stop.load(Ordering::Relaxed) {
-        let mut n = batches.drain(&mut bag, |m| m.header.stamp.as_nanos(), |_| {})?;
-        n += joints.drain(&mut bag, |m| m.header.stamp.as_nanos(), |_| {})?;
+        let mut n = batches.drain(
+            &mut bag,
+            |m| m.header.stamp.as_nanos(),
+            |m| wrench_cov.add(m.first_index, m.len()),
+        )?;
+        n += joints.drain(
+            &mut bag,
+            |m| m.header.stamp.as_nanos(),
+            |m| joint_cov.add(m.first_index, m.len()),
+        )?;
         n += setpoints.drain(&mut bag, |m| m.header.stamp.as_nanos(), |_| {})?;
         n += actuators.drain(&mut bag, |m| m.header.stamp.as_nanos(), |_| {})?;
         n += tf_static.drain(
@@ -202,23 +292,18 @@ pub fn run(args: &RecordArgs) -> anyhow::Result<()> {
             // Nothing arrived: wait for the next batch (the most frequent reliable topic).
             if let Some(m) = batches.sub.recv_timeout(Duration::from_millis(2))? {
                 bag.write(&batches.topic, m.header.stamp.as_nanos().max(0) as u64, &m)?;
+                wrench_cov.add(m.first_index, m.len());
             }
         }
     }
     let summary = bag.finish()?;
-    let mut out = std::io::stdout().lock();
+    let lost = lost_report(&[("wrench", &wrench_cov), ("joint-state", &joint_cov)]);
     writeln!(
-        out,
-        "robofly record: {} messages → {}; rig status {}",
+        std::io::stdout().lock(),
+        "robofly record: {} messages → {}; lost: {lost}; rig status {}",
         summary.message_counts.values().sum::<u64>(),
         args.out.display(),
-        match (&fault, last_level) {
-            (Some(f), _) => format!("fault at t = {:.6} s: {}", f.t_ns as f64 * 1e-9, f.what),
-            (None, Some(DiagnosticStatus::OK)) => "OK".into(),
-            (None, Some(DiagnosticStatus::WARN)) => "WARN".into(),
-            (None, Some(l)) => format!("level {l}"),
-            (None, None) => "never reported".into(),
-        }
+        status_text(fault.as_ref(), last_level)
     )?;
     if args.fail_on_fault
         && let Some(f) = fault
@@ -236,6 +321,27 @@ pub fn run(args: &RecordArgs) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn coverage_counts_what_never_arrived_in_any_order() {
+        let mut c = Coverage::default();
+        for (first, len) in [(1000, 500), (2000, 500), (1500, 491), (3000, 10), (1991, 9)] {
+            c.add(first, len);
+        }
+        // 1000..2500 complete (1991..2000 late, 2000..2500 early), 2500..3000 missing.
+        assert_eq!(
+            c.missing(),
+            Some(Missing {
+                samples: 500,
+                gaps: 1,
+                first_index: 2500
+            })
+        );
+        c.add(2500, 500);
+        c.add(2500, 500); // twice: not a gap, not counted
+        assert_eq!(c.missing(), None);
+        assert_eq!(Coverage::default().missing(), None);
+    }
 
     fn diag(level: u8, latched: &str) -> DiagnosticArray {
         DiagnosticArray {
