@@ -549,3 +549,167 @@ fn old_chunks_are_closed_by_age() {
     repair_bag(&killed).unwrap();
     assert_eq!(indices(&killed).len(), 6);
 }
+
+/// A finished bag of 100 messages in small chunks with the records `condition/000`
+/// (messages 0..=49) and `condition/001` (50..=99), each written after its messages' chunks.
+fn bag_with_two_conditions(dir: &Path) -> PathBuf {
+    let mut w = BagWriter::create_with(dir, small_chunks()).unwrap();
+    w.add_topic::<WrenchStamped>(TOPIC, "").unwrap();
+    for (k, (a, b)) in [(0u64, 49u64), (50, 99)].into_iter().enumerate() {
+        for i in a..=b {
+            w.write(TOPIC, i, &msg(i)).unwrap();
+        }
+        w.checkpoint().unwrap();
+        let meta = std::collections::BTreeMap::from([
+            ("start_ns".to_string(), a.to_string()),
+            ("end_ns".to_string(), b.to_string()),
+        ]);
+        w.write_metadata(&format!("condition/{k:03}"), meta)
+            .unwrap();
+        w.checkpoint().unwrap();
+    }
+    w.finish().unwrap().mcap_path
+}
+
+fn flip_bit(path: &Path, at: u64) {
+    let mut b = std::fs::read(path).unwrap();
+    b[at as usize] ^= 0x10;
+    std::fs::write(path, b).unwrap();
+}
+
+fn metadata_names(dir: &Path) -> Vec<String> {
+    BagReader::open(dir)
+        .unwrap()
+        .metadata()
+        .unwrap()
+        .into_iter()
+        .map(|m| m.name)
+        .collect()
+}
+
+#[test]
+fn a_flipped_bit_inside_a_chunk_is_found_named_and_repaired_with_its_condition() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("bag");
+    let file = bag_with_two_conditions(&dir);
+    let summary = scan::read_summary(&file).unwrap().unwrap();
+    // A chunk holding messages of the second condition only.
+    let chunk = summary
+        .chunk_indexes
+        .iter()
+        .find(|c| c.message_start_time >= 60 && c.message_end_time <= 90)
+        .expect("a chunk inside the second condition")
+        .clone();
+    flip_bit(&file, chunk.chunk_start_offset + chunk.chunk_length / 2);
+
+    // The summary is intact: only reading the chunks finds the damage.
+    assert!(inspect_bag(&dir).unwrap().is_complete());
+    let status = verify_bag(&dir).unwrap();
+    assert!(!status.is_complete());
+    // The chunk fails, and with it the data section's CRC, which covers every byte of it.
+    let damage = status.files[0].damage();
+    assert_eq!(damage.len(), 2, "{damage:?}");
+    assert!(
+        damage[0].contains("data section fails its CRC"),
+        "{damage:?}"
+    );
+    assert!(
+        damage[1].contains("bag_0.mcap")
+            && damage[1].contains(&format!("chunk at byte {}", chunk.chunk_start_offset)),
+        "{damage:?}"
+    );
+    let shown = status.to_string();
+    assert!(
+        shown.contains("INCOMPLETE") && shown.contains("DAMAGED"),
+        "{shown}"
+    );
+
+    // A reader stops at the damaged chunk with an error naming the file and the chunk.
+    let err = BagReader::open(&dir)
+        .unwrap()
+        .messages()
+        .find_map(Result::err)
+        .expect("the damaged chunk is an error");
+    let text = err.to_string();
+    assert!(matches!(err, RecordError::Checksum { .. }), "{text}");
+    assert!(
+        text.contains("bag_0.mcap") && text.contains(&chunk.chunk_start_offset.to_string()),
+        "{text}"
+    );
+
+    // Repair drops the chunk and the record of the condition whose messages it held.
+    let report = repair_bag(&dir).unwrap();
+    let repair::FileAction::Rewritten { recovered, .. } = &report.files[0].action else {
+        panic!("a damaged chunk is repaired: {report}");
+    };
+    assert_eq!(recovered.bad_chunks.len(), 1);
+    assert_eq!(recovered.dropped_records, vec!["condition/001".to_string()]);
+    assert!(report.to_string().contains("condition/001"), "{report}");
+    assert!(verify_bag(&dir).unwrap().is_complete());
+    assert_eq!(metadata_names(&dir), vec!["condition/000".to_string()]);
+    let kept = indices(&dir);
+    assert_eq!(
+        kept.iter().filter(|(_, i)| *i < 50).count(),
+        50,
+        "the first condition's messages are all kept"
+    );
+    assert!(kept.len() < 100);
+    // Now intact: a second repair changes nothing.
+    assert!(matches!(
+        repair_bag(&dir).unwrap().files[0].action,
+        repair::FileAction::Intact
+    ));
+}
+
+#[test]
+fn a_flipped_bit_in_the_opening_magic_is_found_and_repaired() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("bag");
+    let file = bag_with_two_conditions(&dir);
+    flip_bit(&file, 3);
+    let status = verify_bag(&dir).unwrap();
+    assert!(!status.is_complete());
+    let damage = status.files[0].damage().join("\n");
+    assert!(damage.contains("opening magic"), "{damage}");
+    assert!(damage.contains("data section fails its CRC"), "{damage}");
+    let report = repair_bag(&dir).unwrap();
+    assert!(matches!(
+        report.files[0].action,
+        repair::FileAction::Rewritten { .. }
+    ));
+    assert!(verify_bag(&dir).unwrap().is_complete());
+    assert_eq!(indices(&dir).len(), 100);
+    assert_eq!(metadata_names(&dir).len(), 2);
+}
+
+#[test]
+fn a_flipped_bit_outside_the_chunks_fails_the_data_or_summary_crc() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("bag");
+    let file = bag_with_two_conditions(&dir);
+    let bytes = std::fs::read(&file).unwrap();
+    // In the data section: the name of a metadata record (not in a chunk).
+    let at = bytes
+        .windows(13)
+        .position(|w| w == b"condition/000")
+        .expect("the record's name") as u64;
+    flip_bit(&file, at + 2);
+    let damage = verify_bag(&dir).unwrap().files[0].damage().join("\n");
+    assert!(damage.contains("data section fails its CRC"), "{damage}");
+    flip_bit(&file, at + 2);
+    assert!(verify_bag(&dir).unwrap().is_complete());
+    // In the summary section: the high byte of the last summary offset record's length,
+    // right before the footer (still a record that parses).
+    let footer_at = (bytes.len() - 8 - 29) as u64;
+    assert_eq!(
+        bytes[footer_at as usize - 26],
+        mcap::records::op::SUMMARY_OFFSET
+    );
+    flip_bit(&file, footer_at - 1);
+    let status = verify_bag(&dir).unwrap();
+    let damage = status.files[0].damage().join("\n");
+    assert!(damage.contains("summary section fails its CRC"), "{damage}");
+    repair_bag(&dir).unwrap();
+    assert!(verify_bag(&dir).unwrap().is_complete());
+    assert_eq!(indices(&dir).len(), 100);
+}

@@ -3,7 +3,7 @@
 
 use super::RecordError;
 use super::info::{self, FileStats, TopicStats};
-use super::scan::{self, BadChunk, Scanner, Tail};
+use super::scan::{self, BadChecksum, BadChunk, Scanner, Tail};
 use mcap::records::Record;
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
@@ -54,8 +54,10 @@ pub struct FileReport {
     pub bytes: u64,
     /// How it ends.
     pub tail: Tail,
-    /// Chunks that do not decode (skipped).
+    /// Chunks that do not decode or fail their CRC (skipped).
     pub bad_chunks: Vec<BadChunk>,
+    /// Other checksums that fail (data section, summary section, magic).
+    pub bad_checksums: Vec<BadChecksum>,
     /// Counts and times (of what is readable).
     pub stats: FileStats,
     /// Channels in id order.
@@ -69,13 +71,45 @@ pub struct FileReport {
 }
 
 impl FileReport {
-    /// Whether the file is finished and undamaged (readable by every MCAP reader).
+    /// Whether the file is finished and undamaged (readable by every MCAP reader). Of a file
+    /// described from its summary ([`inspect_file`]) the chunks were not read: only
+    /// [`verify_file`] knows.
     pub fn is_complete(&self) -> bool {
-        self.tail == Tail::Complete && self.bad_chunks.is_empty()
+        self.tail == Tail::Complete && self.bad_chunks.is_empty() && self.bad_checksums.is_empty()
+    }
+
+    /// Every checksum failure of the file, one line each, naming the file, where, and which
+    /// checksum.
+    pub fn damage(&self) -> Vec<String> {
+        let name = self.path.display();
+        let mut out: Vec<String> = self
+            .bad_checksums
+            .iter()
+            .map(|b| format!("{name}: {} (byte {})", b.reason, b.offset))
+            .collect();
+        out.extend(
+            self.bad_chunks
+                .iter()
+                .map(|b| format!("{name}: chunk at byte {}: {}", b.offset, b.reason)),
+        );
+        out
     }
 }
 
-/// Describe one file.
+/// Describe one file and verify every checksum in it: the whole file is read, each chunk
+/// decompressed and checked against its CRC, the data and summary sections against theirs.
+pub fn verify_file(path: &Path) -> Result<FileReport, RecordError> {
+    let bytes = std::fs::metadata(path)
+        .map_err(|source| RecordError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?
+        .len();
+    scan_file(path, bytes)
+}
+
+/// Describe one file: from its summary section when it is finished (cheap: no chunk is read,
+/// so no chunk CRC is checked — [`verify_file`] does), else from a scan of its records.
 pub fn inspect_file(path: &Path) -> Result<FileReport, RecordError> {
     let bytes = std::fs::metadata(path)
         .map_err(|source| RecordError::Io {
@@ -125,6 +159,7 @@ pub fn inspect_file(path: &Path) -> Result<FileReport, RecordError> {
             bytes,
             tail: Tail::Complete,
             bad_chunks: Vec::new(),
+            bad_checksums: Vec::new(),
             stats,
             channels: defs.into_iter().map(|(_, d)| d).collect(),
             metadata_names: s.metadata_indexes.iter().map(|m| m.name.clone()).collect(),
@@ -191,6 +226,7 @@ fn scan_file(path: &Path, bytes: u64) -> Result<FileReport, RecordError> {
         bytes,
         tail: sc.tail().cloned().unwrap_or(Tail::Truncated { offset: 0 }),
         bad_chunks: sc.bad_chunks.clone(),
+        bad_checksums: sc.bad_checksums.clone(),
         stats,
         channels: defs.into_iter().map(|(_, d)| d).collect(),
         metadata_names,
@@ -278,8 +314,22 @@ impl BagStatus {
     }
 }
 
-/// Describe a bag folder (or a single `.mcap` file).
+/// Describe a bag folder (or a single `.mcap` file), each finished file from its summary
+/// (no chunk is read: [`verify_bag`] checks every checksum).
 pub fn inspect_bag(path: &Path) -> Result<BagStatus, RecordError> {
+    describe_bag(path, inspect_file)
+}
+
+/// Describe a bag folder (or a single `.mcap` file) and verify every checksum of every file
+/// ([`verify_file`]): what `robofly bag info --check`, repair, resume and merge rely on.
+pub fn verify_bag(path: &Path) -> Result<BagStatus, RecordError> {
+    describe_bag(path, verify_file)
+}
+
+fn describe_bag(
+    path: &Path,
+    inspect_file: fn(&Path) -> Result<FileReport, RecordError>,
+) -> Result<BagStatus, RecordError> {
     if path.is_file() {
         return Ok(BagStatus {
             dir: path.parent().unwrap_or(Path::new(".")).to_path_buf(),
@@ -410,11 +460,17 @@ impl std::fmt::Display for BagStatus {
             if !r.bad_chunks.is_empty() {
                 state.push_str(&format!("; {} bad chunk(s)", r.bad_chunks.len()));
             }
+            if !r.bad_checksums.is_empty() {
+                state.push_str(&format!("; {} failed checksum(s)", r.bad_checksums.len()));
+            }
             writeln!(
                 f,
                 "  {name}  {} bytes  {} messages  {} chunks  {state}",
                 r.bytes, r.stats.messages, r.chunks
             )?;
+            for d in r.damage() {
+                writeln!(f, "    DAMAGED {d}")?;
+            }
         }
         writeln!(f, "topics:")?;
         for t in self.topics() {

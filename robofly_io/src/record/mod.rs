@@ -41,7 +41,7 @@ pub mod repair;
 pub mod scan;
 pub mod writer;
 
-pub use inspect::{BagStatus, FileReport, inspect_bag};
+pub use inspect::{BagStatus, FileReport, inspect_bag, verify_bag};
 pub use reader::{
     BagAttachment, BagChannel, BagMessage, BagMetadata, BagReader, WrenchSamples,
     read_wrench_batches, read_wrench_batches_by_file,
@@ -122,6 +122,17 @@ pub enum RecordError {
         file: PathBuf,
         /// How it ends.
         tail: Tail,
+    },
+    /// A checksum of a file fails (a chunk's, the data or summary section's, the magic).
+    #[error(
+        "{file}: {what}; `robofly bag repair` on its folder drops the damaged part and the \
+         conditions it held (and `robofly sweep --resume` reruns them)"
+    )]
+    Checksum {
+        /// The file.
+        file: PathBuf,
+        /// Where and which checksum.
+        what: String,
     },
     /// A record that should be there is not valid.
     #[error("{path}: bad record at byte {offset}: {reason}")]

@@ -274,14 +274,30 @@ fn scan_records(path: &Path, mut f: impl FnMut(Record<'static>)) -> Result<(), R
 }
 
 fn check_complete<R: std::io::Read>(path: &Path, sc: &Scanner<R>) -> Result<(), RecordError> {
+    check_checksums(path, sc)?;
     let tail = sc.tail().cloned().unwrap_or(Tail::Truncated { offset: 0 });
-    if tail != Tail::Complete || !sc.bad_chunks.is_empty() {
+    if tail != Tail::Complete {
         return Err(RecordError::NeedsRepair {
             file: path.to_path_buf(),
             tail,
         });
     }
     Ok(())
+}
+
+/// The first checksum failure the scan has met so far, as an error naming the file.
+fn check_checksums<R: std::io::Read>(path: &Path, sc: &Scanner<R>) -> Result<(), RecordError> {
+    let what = if let Some(b) = sc.bad_chunks.first() {
+        format!("the chunk at byte {} fails: {}", b.offset, b.reason)
+    } else if let Some(b) = sc.bad_checksums.first() {
+        format!("{} (byte {})", b.reason, b.offset)
+    } else {
+        return Ok(());
+    };
+    Err(RecordError::Checksum {
+        file: path.to_path_buf(),
+        what,
+    })
 }
 
 struct FileMessages {
@@ -318,7 +334,11 @@ impl Messages {
                 self.next_file += 1;
                 continue;
             };
-            let Some(s) = cur.scanner.next_record()? else {
+            let next = cur.scanner.next_record()?;
+            // A damaged chunk is an error where it is met: the messages after it would
+            // otherwise be read as if the ones in it had never been recorded.
+            check_checksums(&cur.path, &cur.scanner)?;
+            let Some(s) = next else {
                 check_complete(&cur.path, &cur.scanner)?;
                 self.current = None;
                 continue;

@@ -1,11 +1,16 @@
 //! Recovery of a bag whose writer died: every complete record of a damaged `.mcap` (cut off
 //! at any byte, a chunk that does not decode) is copied, in order, into a new valid file;
 //! the damaged original is kept beside it; `metadata.yaml` is rewritten from the files.
+//!
+//! A chunk that fails its CRC is dropped with its messages, and so is every metadata record
+//! that describes messages logged in its span (a record with `start_ns` and `end_ns` entries,
+//! such as a sweep's `condition/NNN`): what such a record vouches for is no longer all there,
+//! so the record goes, and a resume runs that part again.
 
 use super::RecordError;
 use super::info::{self, FileStats, TopicStats};
 use super::inspect;
-use super::scan::{BadChunk, Scanner, Tail};
+use super::scan::{BadChecksum, BadChunk, Scanner, Tail};
 use super::writer::ensure_unlocked;
 use mcap::records::Record;
 use std::collections::{BTreeMap, HashMap};
@@ -34,8 +39,14 @@ pub struct Recovered {
     pub kept: RecordCounts,
     /// Complete chunks read.
     pub chunks: u64,
-    /// Chunks that were complete by length but did not decode (dropped with their records).
+    /// Chunks that were complete by length but did not decode or failed their CRC (dropped
+    /// with their records).
     pub bad_chunks: Vec<BadChunk>,
+    /// Other checksums of the input that failed (data section, summary section, magic).
+    pub bad_checksums: Vec<BadChecksum>,
+    /// Metadata records dropped because they describe messages of a dropped chunk (their
+    /// names: `condition/003`).
+    pub dropped_records: Vec<String>,
     /// Messages whose channel record was lost (dropped).
     pub orphan_messages: u64,
     /// Other records that could not be carried over (conflicting schema or channel ids,
@@ -104,8 +115,11 @@ pub fn recover<R: Read, W: Write + Seek>(
     let mut channels: BTreeMap<u16, (String, String, String)> = BTreeMap::new();
     let mut counts: BTreeMap<u16, u64> = BTreeMap::new();
     let mut bounds: Option<(u64, u64)> = None;
+    let mut lost = LostSpans::default();
+    let mut dropped_records = Vec::new();
     let mut next = first;
     while let Some(s) = next {
+        lost.update(&sc.bad_chunks, &s.record);
         if !s.in_summary {
             match s.record {
                 Record::Schema { header, data } => {
@@ -157,6 +171,7 @@ pub fn recover<R: Read, W: Write + Seek>(
                         orphan_messages += 1;
                     }
                 }
+                Record::Metadata(m) if lost.covers(&m.metadata) => dropped_records.push(m.name),
                 Record::Metadata(m) => {
                     w.write_metadata(&m).map_err(mcap_err)?;
                     kept.metadata += 1;
@@ -197,6 +212,8 @@ pub fn recover<R: Read, W: Write + Seek>(
         kept,
         chunks: sc.chunks,
         bad_chunks: sc.bad_chunks.clone(),
+        bad_checksums: sc.bad_checksums.clone(),
+        dropped_records,
         orphan_messages,
         other_dropped,
         tail: sc.tail().cloned().unwrap_or(Tail::Truncated { offset: 0 }),
@@ -208,6 +225,50 @@ pub fn recover<R: Read, W: Write + Seek>(
             topics,
         },
     })
+}
+
+/// The log-time spans (ns) of the dropped chunks met so far: from a chunk's header, or, where
+/// the header is damaged too, from the last message before it to the first message after it.
+#[derive(Debug, Default)]
+struct LostSpans {
+    /// Bad chunks accounted for.
+    seen: usize,
+    spans: Vec<(u64, u64)>,
+    /// A chunk without times: its span starts at the last message time before it and ends
+    /// at the next message's.
+    open_from: Option<u64>,
+    last_time: u64,
+}
+
+impl LostSpans {
+    /// Account for the bad chunks met before `next`, the record the scan yields now.
+    fn update(&mut self, bad: &[BadChunk], next: &Record<'_>) {
+        for b in &bad[self.seen..] {
+            match b.log_times {
+                Some(span) => self.spans.push(span),
+                None => {
+                    self.open_from.get_or_insert(self.last_time);
+                }
+            }
+        }
+        self.seen = bad.len();
+        if let Record::Message { header, .. } = next {
+            if let Some(from) = self.open_from.take() {
+                self.spans.push((from, header.log_time));
+            }
+            self.last_time = header.log_time;
+        }
+    }
+
+    /// Whether a metadata record's `start_ns`..`end_ns` overlaps a lost span.
+    fn covers(&self, entries: &BTreeMap<String, String>) -> bool {
+        let get = |k: &str| entries.get(k).and_then(|v| v.parse::<i64>().ok());
+        let (Some(a), Some(b)) = (get("start_ns"), get("end_ns")) else {
+            return false;
+        };
+        let (a, b) = (a.max(0) as u64, b.max(0) as u64);
+        self.spans.iter().any(|&(x, y)| x <= b && a <= y) || self.open_from.is_some_and(|x| x <= b)
+    }
 }
 
 /// What repair did to one file.
@@ -299,6 +360,25 @@ impl std::fmt::Display for RepairReport {
                         recovered.orphan_messages,
                         recovered.other_dropped
                     )?;
+                    for b in &recovered.bad_checksums {
+                        writeln!(f, "    damaged: {} (byte {})", b.reason, b.offset)?;
+                    }
+                    for b in &recovered.bad_chunks {
+                        writeln!(
+                            f,
+                            "    dropped the chunk at byte {}: {}",
+                            b.offset, b.reason
+                        )?;
+                    }
+                    if !recovered.dropped_records.is_empty() {
+                        writeln!(
+                            f,
+                            "    dropped {} record(s) whose messages were in a dropped chunk: {} \
+                             (a sweep's `--resume` runs them again)",
+                            recovered.dropped_records.len(),
+                            recovered.dropped_records.join(", ")
+                        )?;
+                    }
                 }
             }
         }
@@ -331,7 +411,7 @@ fn unique_damaged_name(path: &Path) -> PathBuf {
 /// the new file.
 pub fn repair_file(path: &Path) -> Result<FileRepair, RecordError> {
     ensure_unlocked(path)?;
-    let report = inspect::inspect_file(path)?;
+    let report = inspect::verify_file(path)?;
     if report.is_complete() {
         return Ok(FileRepair {
             path: path.to_path_buf(),
@@ -386,8 +466,9 @@ pub fn repair_file(path: &Path) -> Result<FileRepair, RecordError> {
     })
 }
 
-/// Repair a bag folder after its writer died: every damaged `.mcap` file is rewritten with
-/// all its complete records ([`repair_file`]) and `metadata.yaml` is rewritten from the
+/// Repair a bag folder after its writer died or a bit of it rotted: every `.mcap` file that
+/// is cut off or fails a checksum (each is read whole and verified) is rewritten with all its
+/// complete, undamaged records ([`repair_file`]) and `metadata.yaml` is rewritten from the
 /// files (counts, times, every file listed). A complete bag is left as it is (only
 /// `metadata.yaml` is rewritten). Fails with [`RecordError::InUse`] while a writer is alive.
 pub fn repair_bag(dir: impl AsRef<Path>) -> Result<RepairReport, RecordError> {
@@ -395,7 +476,7 @@ pub fn repair_bag(dir: impl AsRef<Path>) -> Result<RepairReport, RecordError> {
     if !dir.is_dir() {
         return Err(RecordError::NotABag(dir.to_path_buf()));
     }
-    let before = inspect::inspect_bag(dir)?;
+    let before = inspect::verify_bag(dir)?;
     let metadata_was_stale = !matches!(before.yaml, inspect::YamlState::Agrees { .. });
     let mut files = Vec::new();
     for f in &before.files {

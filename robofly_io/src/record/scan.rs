@@ -1,7 +1,11 @@
 //! Record-by-record reading of an MCAP file that may have been cut off at any byte: the
 //! framing (opcode, length) is checked against the bytes that are really there before a
 //! record is parsed, a chunk is yielded only whole (all its records parse and its CRC
-//! matches), and where the file stops being valid is reported as a [`Tail`].
+//! matches), and where the file stops being valid is reported as a [`Tail`]. Every checksum
+//! the file carries is verified on the way: each chunk's CRC (a chunk that fails is not
+//! yielded, [`Scanner::bad_chunks`]), the data section's CRC (in the data end record), the
+//! summary section's CRC (in the footer), and the opening and closing magic; a failure is
+//! damage ([`Scanner::bad_checksums`]), never a silent pass.
 //!
 //! Memory is bounded by the largest record (a chunk or an attachment), not by the file.
 
@@ -61,6 +65,19 @@ pub struct BadChunk {
     pub offset: u64,
     /// What is wrong.
     pub reason: String,
+    /// Log times (ns) of the first and last message it held, from its header (`None` if the
+    /// header itself is damaged).
+    pub log_times: Option<(u64, u64)>,
+}
+
+/// A checksum of a file that does not match its bytes (not a chunk: those are
+/// [`BadChunk`]s).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BadChecksum {
+    /// Byte offset of what it covers (0 for the opening magic and the data section).
+    pub offset: u64,
+    /// Which checksum and how it fails.
+    pub reason: String,
 }
 
 /// One record read from a file.
@@ -87,8 +104,14 @@ pub struct Scanner<R: Read> {
     tail: Option<Tail>,
     started: bool,
     after_data_end: bool,
-    /// Chunks dropped because they did not decode.
+    /// Chunks dropped because they did not decode or failed their CRC.
     pub bad_chunks: Vec<BadChunk>,
+    /// Other checksums that failed (data section, summary section, magic).
+    pub bad_checksums: Vec<BadChecksum>,
+    /// CRC of the bytes of the data section read so far (up to the data end record).
+    data_crc: crc32fast::Hasher,
+    /// CRC of the bytes of the summary section read so far (after the data end record).
+    summary_crc: crc32fast::Hasher,
     /// Complete chunks read.
     pub chunks: u64,
 }
@@ -124,6 +147,9 @@ impl<R: Read> Scanner<R> {
             started: false,
             after_data_end: false,
             bad_chunks: Vec::new(),
+            bad_checksums: Vec::new(),
+            data_crc: crc32fast::Hasher::new(),
+            summary_crc: crc32fast::Hasher::new(),
             chunks: 0,
         }
     }
@@ -179,8 +205,17 @@ impl<R: Read> Scanner<R> {
         if !self.started {
             let n = remaining.min(8) as usize;
             self.read_exact(n)?;
+            self.data_crc.update(&self.buf);
             if self.buf[..] != mcap::MAGIC[..n] {
-                return Err(RecordError::NotMcap(self.path.clone()));
+                // The magic with a few bits flipped, records after it: damage to report (and
+                // repair); anything else is not MCAP.
+                if !(n == 8 && remaining > 8 + 9 && magic_damaged(&self.buf)) {
+                    return Err(RecordError::NotMcap(self.path.clone()));
+                }
+                self.bad_checksums.push(BadChecksum {
+                    offset: 0,
+                    reason: "the opening magic is damaged".into(),
+                });
             }
             self.started = true;
             if n < 8 {
@@ -202,7 +237,9 @@ impl<R: Read> Scanner<R> {
             self.tail = Some(Tail::Truncated { offset });
             return Ok(());
         }
+        let header = [self.buf[0], l[0], l[1], l[2], l[3], l[4], l[5], l[6], l[7]];
         self.read_exact(body_len as usize)?;
+        self.hash_record(opcode, &header);
         let corrupt = |reason: String| Tail::Corrupt { offset, reason };
         if opcode == op::CHUNK {
             match decode_chunk(&self.buf) {
@@ -217,7 +254,11 @@ impl<R: Read> Scanner<R> {
                             record,
                         }));
                 }
-                Err(reason) => self.bad_chunks.push(BadChunk { offset, reason }),
+                Err((reason, log_times)) => self.bad_chunks.push(BadChunk {
+                    offset,
+                    reason,
+                    log_times,
+                }),
             }
             return Ok(());
         }
@@ -229,8 +270,39 @@ impl<R: Read> Scanner<R> {
             }
         };
         let footer = matches!(record, Record::Footer(_));
-        if matches!(record, Record::DataEnd(_)) {
-            self.after_data_end = true;
+        match &record {
+            Record::DataEnd(d) => {
+                let computed = self.data_crc.clone().finalize();
+                if d.data_section_crc != 0 && d.data_section_crc != computed {
+                    self.bad_checksums.push(BadChecksum {
+                        offset: 0,
+                        reason: format!(
+                            "the data section fails its CRC (bytes 0..{offset}, recorded \
+                             {:08x}, computed {computed:08x})",
+                            d.data_section_crc
+                        ),
+                    });
+                }
+                self.after_data_end = true;
+            }
+            Record::Footer(f) if self.after_data_end => {
+                let computed = self.summary_crc.clone().finalize();
+                if f.summary_crc != 0 && f.summary_crc != computed {
+                    self.bad_checksums.push(BadChecksum {
+                        offset: if f.summary_start == 0 {
+                            offset
+                        } else {
+                            f.summary_start
+                        },
+                        reason: format!(
+                            "the summary section fails its CRC (recorded {:08x}, computed \
+                             {computed:08x})",
+                            f.summary_crc
+                        ),
+                    });
+                }
+            }
+            _ => {}
         }
         let in_summary = self.after_data_end && !matches!(record, Record::DataEnd(_));
         self.pending.push_back(Scanned {
@@ -250,7 +322,7 @@ impl<R: Read> Scanner<R> {
             } else {
                 Tail::Corrupt {
                     offset: after,
-                    reason: "bad closing magic".into(),
+                    reason: "the closing magic is damaged".into(),
                 }
             });
         }
@@ -258,22 +330,59 @@ impl<R: Read> Scanner<R> {
     }
 }
 
-/// All records of a chunk record body, or why it does not decode.
-fn decode_chunk(body: &[u8]) -> Result<Vec<Record<'static>>, String> {
-    let (header, data) = match mcap::parse_record(op::CHUNK, body).map_err(|e| e.to_string())? {
-        Record::Chunk { header, data } => (header, data),
-        _ => return Err("not a chunk".into()),
-    };
+impl<R: Read> Scanner<R> {
+    /// Add the record just read (its 9 header bytes and the body in `buf`) to the section
+    /// CRC it belongs to: the data end record is in neither, the footer's CRC covers its own
+    /// bytes up to the CRC field.
+    fn hash_record(&mut self, opcode: u8, header: &[u8; 9]) {
+        if opcode == op::DATA_END {
+            return;
+        }
+        let hasher = if self.after_data_end {
+            &mut self.summary_crc
+        } else {
+            &mut self.data_crc
+        };
+        hasher.update(header);
+        if opcode == op::FOOTER {
+            hasher.update(&self.buf[..self.buf.len().min(16)]);
+        } else {
+            hasher.update(&self.buf);
+        }
+    }
+}
+
+/// Whether 8 bytes are the MCAP magic with a few bits flipped (at most 3), not another format.
+fn magic_damaged(b: &[u8]) -> bool {
+    let flipped: u32 = b
+        .iter()
+        .zip(mcap::MAGIC.iter())
+        .map(|(x, y)| (x ^ y).count_ones())
+        .sum();
+    (1..=3).contains(&flipped)
+}
+
+/// Why a chunk does not decode, and the log times its header gives (if it parses).
+type ChunkDamage = (String, Option<(u64, u64)>);
+
+/// All records of a chunk record body (its CRC checked), or why it does not decode.
+fn decode_chunk(body: &[u8]) -> Result<Vec<Record<'static>>, ChunkDamage> {
+    let (header, data) =
+        match mcap::parse_record(op::CHUNK, body).map_err(|e| (e.to_string(), None))? {
+            Record::Chunk { header, data } => (header, data),
+            _ => return Err(("not a chunk".into(), None)),
+        };
+    let times = Some((header.message_start_time, header.message_end_time));
     if header.uncompressed_size > (1 << 34) {
-        return Err(format!(
-            "implausible uncompressed size {}",
-            header.uncompressed_size
+        return Err((
+            format!("implausible uncompressed size {}", header.uncompressed_size),
+            times,
         ));
     }
-    let reader = mcap::read::ChunkReader::new(header, &data).map_err(|e| e.to_string())?;
+    let reader = mcap::read::ChunkReader::new(header, &data).map_err(|e| (e.to_string(), times))?;
     let mut out = Vec::new();
     for r in reader {
-        out.push(r.map_err(|e| e.to_string())?.into_owned());
+        out.push(r.map_err(|e| (e.to_string(), times))?.into_owned());
     }
     Ok(out)
 }
@@ -331,8 +440,13 @@ pub fn read_summary(path: &Path) -> Result<Option<FileSummary>, RecordError> {
     f.seek(SeekFrom::Start(summary_start)).map_err(io)?;
     let mut section = vec![0u8; (footer_at - summary_start) as usize];
     f.read_exact(&mut section).map_err(io)?;
-    if crc != 0 && crc32(crc32(0, &section), &end[..25]) != crc {
-        return Ok(None);
+    if crc != 0 {
+        let mut h = crc32fast::Hasher::new();
+        h.update(&section);
+        h.update(&end[..25]);
+        if h.finalize() != crc {
+            return Ok(None);
+        }
     }
     let mut s = FileSummary::default();
     let mut at = 0usize;
@@ -366,31 +480,6 @@ pub fn read_summary(path: &Path) -> Result<Option<FileSummary>, RecordError> {
         }
     }
     Ok(Some(s))
-}
-
-/// CRC-32 (IEEE, as MCAP uses) of `data`, continuing from `crc` (0 to start).
-fn crc32(crc: u32, data: &[u8]) -> u32 {
-    static TABLE: std::sync::OnceLock<[u32; 256]> = std::sync::OnceLock::new();
-    let table = TABLE.get_or_init(|| {
-        let mut t = [0u32; 256];
-        for (i, e) in t.iter_mut().enumerate() {
-            let mut c = i as u32;
-            for _ in 0..8 {
-                c = if c & 1 != 0 {
-                    0xEDB8_8320 ^ (c >> 1)
-                } else {
-                    c >> 1
-                };
-            }
-            *e = c;
-        }
-        t
-    });
-    let mut c = !crc;
-    for &b in data {
-        c = table[((c ^ u32::from(b)) & 0xff) as usize] ^ (c >> 8);
-    }
-    !c
 }
 
 /// Read the one record of `length` bytes (opcode and length included) at `offset`.
@@ -498,12 +587,6 @@ mod tests {
         while s.next_record().unwrap().is_some() {}
         assert_eq!(s.bad_chunks.len(), 1);
         assert_eq!(s.tail(), Some(&Tail::Complete));
-    }
-
-    #[test]
-    fn crc32_matches_the_check_value() {
-        assert_eq!(crc32(0, b"123456789"), 0xCBF4_3926);
-        assert_eq!(crc32(crc32(0, b"1234"), b"56789"), 0xCBF4_3926);
     }
 
     #[test]
