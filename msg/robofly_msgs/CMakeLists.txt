@@ -13,6 +13,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ActuatorPoint.msg"
   "msg/ActuatorTrajectory.msg"
   "srv/BeginSegment.srv"
+  "srv/ScalingPair.srv"
+  "srv/ManeuverWingbeat.srv"
+  "srv/PredictLoads.srv"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )
 

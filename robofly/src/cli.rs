@@ -172,6 +172,9 @@ pub enum Command {
     /// (`report.html`, `results.csv`, …): a sweep's run folder, or any bag folder with the
     /// topics of docs/ros2-interface.md.
     Report(ReportArgs),
+    /// Dynamic scaling as a ROS 2 node: services answering what `robofly scale`, `robofly
+    /// maneuver` and `robofly predict` print, until SIGINT/SIGTERM (docs/ros2-interface.md).
+    ScalingService(ScalingServiceArgs),
     /// DDS Security keystores (SROS2 layout): a CA, governance, and enclaves for the rig,
     /// the controller and a read-only monitor.
     Keystore(KeystoreArgs),
@@ -192,6 +195,21 @@ pub struct ReportArgs {
     /// the sweep's attachments; it replaces the recorded one.
     #[arg(long, value_name = "SWEEP.toml")]
     pub sweep: Option<PathBuf>,
+}
+
+/// `robofly scaling-service`.
+#[derive(Debug, Args)]
+pub struct ScalingServiceArgs {
+    /// Namespace of the services (`<NS>/scaling/pair`, `…/maneuver`, `…/predict`).
+    #[arg(long, default_value = "/robofly")]
+    pub namespace: String,
+    /// Stop after this many wall seconds; default: until SIGINT/SIGTERM.
+    #[arg(long, value_parser = positive_seconds)]
+    pub max_time_s: Option<f64>,
+    /// ROS 2 arguments, last on the line: `-r __ns:=/NS` (overrides --namespace),
+    /// `-r __node:=NAME` (default `scaling`); `--` ends them.
+    #[arg(long = "ros-args", num_args = 0.., allow_hyphen_values = true, value_name = "ARGS")]
+    pub ros_args: Option<Vec<String>>,
 }
 
 /// `robofly record`.
@@ -340,7 +358,8 @@ pub struct BagRepairArgs {
 /// `robofly sweep`.
 #[derive(Debug, Args)]
 pub struct SweepArgs {
-    /// Sweep definition (TOML).
+    /// Sweep definition (TOML). A relative path that is not on disk but names one of the
+    /// checkout's `config/` files, or `builtin:config/…`, is the copy built into robofly.
     #[arg(default_value = "config/sweeps/default.toml")]
     pub sweep: PathBuf,
     /// Output folder: `bag/` (rosbag2), `report.md`, `results.csv`, `results.json`, one SVG
@@ -359,6 +378,19 @@ pub struct SweepArgs {
     /// Namespace of the external rig's topics and services.
     #[arg(long, default_value = "/robofly", requires = "external_rig")]
     pub namespace: String,
+    /// When the external rig's description (`<namespace>/rig/description`: rig file,
+    /// calibrations, motor map, sensor frame) differs from this sweep's rig, run with the
+    /// rig's (kept in the run folder as `rig.toml` and `rig_description.toml`) instead of
+    /// refusing.
+    #[arg(long, requires = "external_rig", conflicts_with_all = ["no_rig_check", "resume"])]
+    pub adopt_rig: bool,
+    /// Drive an external rig that publishes no description, unchecked.
+    #[arg(long, requires = "external_rig")]
+    pub no_rig_check: bool,
+    /// How long to wait for the external rig's description (wall s).
+    #[arg(long, default_value_t = 10.0, value_parser = positive_seconds,
+          requires = "external_rig")]
+    pub rig_check_timeout_s: f64,
     /// No progress display on stderr (errors are still reported).
     #[arg(short, long)]
     pub quiet: bool,
@@ -418,7 +450,9 @@ pub enum TransportChoice {
 /// `robofly rig`.
 #[derive(Debug, Args)]
 pub struct RigArgs {
-    /// Rig configuration (TOML).
+    /// Rig configuration (TOML). A relative path that is not on disk but names one of the
+    /// checkout's `config/rig/` files, or `builtin:config/rig/…`, is the copy built into
+    /// robofly.
     #[arg(long, default_value = "config/rig/robofly.toml")]
     pub config: PathBuf,
     /// Servo calibration tables of the left and right wing (TOML), replacing the config's.

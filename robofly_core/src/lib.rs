@@ -18,7 +18,9 @@ macro_rules! progress {
 }
 
 pub mod analysis;
+pub mod builtin;
 pub mod controller;
+pub mod description;
 pub mod report;
 pub mod rig;
 pub mod sweep;

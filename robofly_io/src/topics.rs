@@ -38,6 +38,9 @@ pub struct Topics {
     pub park: String,
     /// `std_srvs/srv/Trigger`: emergency stop.
     pub emergency_stop: String,
+    /// `std_msgs/msg/String`, latched: what the rig is (rig file, calibrations, motor map,
+    /// sensor frame; TOML).
+    pub rig_description: String,
     /// Name of the rig's diagnostic status (`<namespace without leading />/rig`).
     pub status_name: String,
     /// `tf2_msgs/msg/TFMessage`, latched (global `/tf_static`).
@@ -68,6 +71,7 @@ impl Topics {
             tare: n("rig/tare"),
             park: n("rig/park"),
             emergency_stop: n("rig/emergency_stop"),
+            rig_description: n("rig/description"),
             status_name: format!("{}/rig", ns.trim_start_matches('/')),
             tf_static: TF_STATIC.to_string(),
             frames: Frames::new(ns),
@@ -90,6 +94,7 @@ impl Default for Topics {
             tare: TARE.into(),
             park: PARK.into(),
             emergency_stop: EMERGENCY_STOP.into(),
+            rig_description: RIG_DESCRIPTION.into(),
             status_name: "robofly/rig".into(),
             tf_static: TF_STATIC.into(),
             frames: Frames::new(NAMESPACE),
@@ -126,6 +131,18 @@ pub const BEGIN_SEGMENT: &str = "/robofly/rig/begin_segment";
 pub const BEGIN_SEGMENT_TYPE: &str = "robofly_msgs/srv/BeginSegment";
 /// Service type of the three rig services.
 pub const TRIGGER: &str = "std_srvs/srv/Trigger";
+/// Service type of `robofly scaling-service`'s scaling pair (`<namespace>/scaling/pair`).
+pub const SCALING_PAIR_TYPE: &str = "robofly_msgs/srv/ScalingPair";
+/// Service type of its maneuver wingbeat (`<namespace>/scaling/maneuver`).
+pub const MANEUVER_WINGBEAT_TYPE: &str = "robofly_msgs/srv/ManeuverWingbeat";
+/// Service type of its quasi-steady loads (`<namespace>/scaling/predict`).
+pub const PREDICT_LOADS_TYPE: &str = "robofly_msgs/srv/PredictLoads";
+/// `std_msgs/msg/String`, latched (transient local): the rig's description (TOML).
+pub const RIG_DESCRIPTION: &str = "/robofly/rig/description";
+/// QoS of the rig's description: latched, the newest one.
+pub const fn rig_description_qos() -> Qos {
+    Qos::latched(1)
+}
 /// `tf2_msgs/msg/TFMessage`: the rig's static frames (latched).
 pub const TF_STATIC: &str = "/tf_static";
 /// F/T sensor frame of the rig in the default namespace (`<namespace>/ft_sensor` in general,

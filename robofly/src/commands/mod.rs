@@ -3,7 +3,7 @@
 use crate::cli::Command;
 
 pub mod bag;
-mod common;
+pub(crate) mod common;
 pub use common::describe as describe_maneuver;
 pub mod fit;
 pub mod keystore;
@@ -13,6 +13,7 @@ pub mod record;
 pub mod report;
 pub mod rig;
 pub mod scale;
+pub mod scaling_service;
 pub mod sweep;
 pub mod validate_seed;
 
@@ -31,5 +32,6 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Merge(a) => sweep::merge(&a),
         Command::Report(a) => report::run(&a),
         Command::Keystore(a) => keystore::run(&a),
+        Command::ScalingService(a) => scaling_service::run(&a),
     }
 }

@@ -214,10 +214,15 @@ pub fn run(args: &PredictArgs) -> anyhow::Result<()> {
         }
         None => predict(args, &r.wingbeat, r.provenance, None)?,
     };
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&p)?);
-    } else {
-        print!("{}", render(&p));
-    }
+    print!("{}", text(args, &p)?);
     Ok(())
+}
+
+/// What `robofly predict` prints of a prediction: the JSON (`--json`) or the table.
+pub fn text(args: &PredictArgs, p: &Prediction) -> anyhow::Result<String> {
+    Ok(if args.json {
+        format!("{}\n", serde_json::to_string_pretty(p)?)
+    } else {
+        render(p)
+    })
 }

@@ -10,6 +10,8 @@ use anyhow::Context as _;
 use kinematics::wingbeat::Wing;
 
 use crate::cli::{RigArgs, TransportChoice};
+use robofly_core::builtin::ConfigPath;
+use robofly_core::description::RigDescription;
 use robofly_core::rig::{ClockMode, RigNodeConfig};
 use robofly_io::ros_args::RosArgs;
 use robofly_io::security::{RIG_ENCLAVE, SecurityConfig};
@@ -19,15 +21,13 @@ use robofly_io::transport::ros2::NetworkConfig;
 
 /// Run `robofly rig`.
 pub fn run(args: &RigArgs) -> anyhow::Result<()> {
-    let path = &args.config;
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut rig = sim_rig::config::RigConfig::from_toml_str(&text, &path.display().to_string())?;
+    // A default path not on disk is the copy embedded in the binary (runs from anywhere).
+    let path = ConfigPath::resolve(&args.config).context("--config")?;
+    let mut rig = sim_rig::config::RigConfig::from_toml_str(&path.read()?, &path.to_string())?;
     if let Some(files) = &args.servo_calibration {
         for (wing, file) in Wing::BOTH.into_iter().zip(files) {
-            let t = std::fs::read_to_string(file)
-                .with_context(|| format!("reading {}", file.display()))?;
-            rig.load_calibration(wing, &t, &file.display().to_string())?;
+            let file = ConfigPath::resolve(file).context("--servo-calibration")?;
+            rig.load_calibration(wing, &file.read()?, &file.to_string())?;
         }
     }
     let ros = RosArgs::parse(args.ros_args.as_deref().unwrap_or_default(), "rig")?;
@@ -46,6 +46,8 @@ pub fn run(args: &RigArgs) -> anyhow::Result<()> {
     }
     let node_name = ros.node_name.clone().unwrap_or_else(|| "rig".into());
     let geometry = rig_model::RigGeometry::new(&rig);
+    // What this rig is, latched for the controller to check against its own.
+    let description = RigDescription::of(&rig, &topics)?.to_toml()?;
     let cfg = RigNodeConfig {
         mode: if args.lock_step {
             ClockMode::LockStep
@@ -66,6 +68,7 @@ pub fn run(args: &RigArgs) -> anyhow::Result<()> {
             .transforms,
         node_name: node_name.clone(),
         topics: topics.clone(),
+        description: Some(description),
         ..RigNodeConfig::default()
     };
     let kind = match args.transport {
@@ -83,7 +86,7 @@ pub fn run(args: &RigArgs) -> anyhow::Result<()> {
     }
     let line = format!(
         "robofly rig: node {ns}/{node_name} on {transport}, {mode}; ROS_DOMAIN_ID {domain}, \
-         {reach}; {sec}; topics {w}, {wb}, {js}, {sp}, /diagnostics, /tf_static (frames {prefix}/…){clock}; \
+         {reach}; {sec}; topics {w}, {wb}, {js}, {sp}, {desc}, /diagnostics, /tf_static (frames {prefix}/…){clock}; \
          services {bs}, {ta}, {pa}, {es}",
         ns = topics.namespace,
         prefix = topics.namespace.trim_start_matches('/'),
@@ -107,6 +110,7 @@ pub fn run(args: &RigArgs) -> anyhow::Result<()> {
         } else {
             "every interface of this network namespace"
         },
+        desc = topics.rig_description,
         w = topics.wrench,
         wb = topics.wrench_batch,
         js = topics.joint_states,

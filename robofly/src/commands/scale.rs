@@ -158,14 +158,20 @@ pub fn render(r: &ScaleReport) -> String {
     s
 }
 
+/// What `robofly scale` prints (the JSON or the table), and the report.
+pub fn output(args: &ScaleArgs) -> anyhow::Result<(String, ScaleReport)> {
+    let r = report(args)?;
+    let text = if args.json {
+        format!("{}\n", serde_json::to_string_pretty(&r)?)
+    } else {
+        render(&r)
+    };
+    Ok((text, r))
+}
+
 /// Run `robofly scale`.
 pub fn run(args: &ScaleArgs) -> anyhow::Result<()> {
-    let r = report(args)?;
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&r)?);
-    } else {
-        print!("{}", render(&r));
-    }
+    print!("{}", output(args)?.0);
     Ok(())
 }
 

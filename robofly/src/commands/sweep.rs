@@ -5,6 +5,7 @@
 //! finished, the report of the complete conditions is written, and the command exits with
 //! 130 (SIGINT) or 143 (SIGTERM); `--resume DIR` then runs only what is missing.
 
+use robofly_core::description::{self, RigDescription};
 use robofly_core::progress;
 use robofly_io::ros_args::RosArgs;
 use std::io::Write as _;
@@ -50,7 +51,7 @@ impl SweepFailure {
 /// Run `robofly sweep`.
 pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
     // Everything about the inputs is checked before anything moves or any folder is made.
-    let plan = match &args.resume {
+    let mut plan = match &args.resume {
         Some(dir) => SweepPlan::load_run_dir(dir)?,
         None => SweepPlan::load(&args.sweep)?,
     };
@@ -81,6 +82,13 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
         signal_hook::flag::register_usize(sig, signal.clone(), sig as usize)?;
         signal_hook::flag::register(sig, stop.clone())?;
     }
+    let ros = RosArgs::parse(args.ros_args.as_deref().unwrap_or_default(), "controller")?;
+    let namespace = ros.namespace.as_deref().unwrap_or(&args.namespace);
+    let adopted = if args.external_rig {
+        check_external_rig(args, &mut plan, kind, net, namespace, security.as_ref())?
+    } else {
+        None
+    };
     let mut run = match &args.resume {
         Some(dir) => SweepRun::resume(dir)?,
         None => {
@@ -88,9 +96,13 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
             SweepRun::create(plan, &out)?
         }
     };
+    if let Some(d) = adopted {
+        // Recorded next to the adopted rig.toml: what the rig said it is.
+        let p = run.out_dir().join(ADOPTED_DESCRIPTION);
+        robofly_io::files::write_atomic(&p, d.to_toml()?.as_bytes(), false)?;
+    }
     if args.external_rig {
-        let ros = RosArgs::parse(args.ros_args.as_deref().unwrap_or_default(), "controller")?;
-        run.use_external_rig(ros.namespace.as_deref().unwrap_or(&args.namespace))?;
+        run.use_external_rig(namespace)?;
         run.set_controller_node(
             ros.node_name.as_deref().unwrap_or("controller"),
             ros.use_sim_time,
@@ -177,6 +189,92 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// The rig's description a sweep adopted (`--adopt-rig`), in its run folder.
+pub const ADOPTED_DESCRIPTION: &str = "rig_description.toml";
+
+/// Check the external rig's description against the plan's rig before anything moves:
+/// refuse a difference by name, or (`--adopt-rig`) make the rig's the plan's and return it.
+fn check_external_rig(
+    args: &SweepArgs,
+    plan: &mut SweepPlan,
+    kind: TransportKind,
+    net: NetworkConfig,
+    namespace: &str,
+    security: Option<&SecurityConfig>,
+) -> anyhow::Result<Option<RigDescription>> {
+    use anyhow::Context as _;
+    let topics = robofly_io::topics::Topics::new(namespace)
+        .with_context(|| format!("namespace {namespace:?}"))?;
+    if args.no_rig_check {
+        robofly_core::progress!(
+            "sweep: --no-rig-check: the rig under {namespace} is driven with this sweep's rig \
+             file unchecked"
+        );
+        return Ok(None);
+    }
+    let timeout = std::time::Duration::from_secs_f64(args.rig_check_timeout_s);
+    let there = match kind {
+        TransportKind::Ros2 => {
+            let mut t = robofly_io::transport::ros2::Ros2Transport::create_in(
+                namespace,
+                "controller_rig_check",
+                net,
+                security,
+            )?;
+            description::fetch(&mut t, &topics, timeout)?
+        }
+        TransportKind::Iceoryx2 => {
+            let mut t =
+                robofly_io::transport::iox::IoxTransport::create("robofly_controller_rig_check")?;
+            description::fetch(&mut t, &topics, timeout)?
+        }
+    };
+    let Some(there) = there else {
+        anyhow::bail!(
+            "the rig under {namespace} published no description on {} within {} s: is it \
+             running, and does it publish one (docs/ros2-interface.md)? To drive a rig without \
+             one, pass --no-rig-check",
+            topics.rig_description,
+            args.rig_check_timeout_s
+        );
+    };
+    let here = RigDescription::of(&plan.rig, &topics)?;
+    let differences = here.differences(&there);
+    if differences.is_empty() {
+        robofly_core::progress!(
+            "sweep: the rig under {namespace} is this sweep's (rig file sha1 {})",
+            here.rig_sha1
+        );
+        return Ok(None);
+    }
+    if !args.adopt_rig || args.resume.is_some() {
+        anyhow::bail!(
+            "the rig under {namespace} is not the one of {} ({} difference(s), here = this \
+             sweep's rig file, rig = the running rig's description):{}\n{}",
+            plan.source,
+            differences.len(),
+            description::list_differences(&differences),
+            if args.resume.is_some() {
+                "a resumed run keeps its own rig: start the rig with the run folder's rig.toml"
+            } else {
+                "start the rig with this sweep's rig file and servo calibration, or pass \
+                 --adopt-rig to run with the rig's (recorded in the run folder)"
+            }
+        );
+    }
+    let rig = there.rig_config(&topics.rig_description)?;
+    *plan = SweepPlan::from_parts(plan.cfg.clone(), rig, plan.source.clone())?;
+    robofly_core::progress!(
+        "sweep: --adopt-rig: running with the rig's description (rig file sha1 {}; {} \
+         difference(s) from {}: {}); kept in the run folder as rig.toml and {ADOPTED_DESCRIPTION}",
+        there.rig_sha1,
+        differences.len(),
+        plan.source,
+        description::list_differences(&differences)
+    );
+    Ok(Some(there))
 }
 
 /// The progress display: a bar (conditions, wingbeats, simulated time, elapsed, ETA) when

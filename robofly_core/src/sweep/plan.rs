@@ -10,6 +10,7 @@ use kinematics::wingbeat::Wing;
 use scaling::ScalingPair;
 
 use crate::analysis::time_base::{self, TimeBase};
+use crate::builtin::ConfigPath;
 use crate::controller::{self, RigMotorMap, SafetyLimits, SegmentTrajectory};
 use robofly_io::files::write_atomic;
 
@@ -101,34 +102,28 @@ pub(super) fn pending_of(n: usize, done: &[usize], shard: Option<Shard>) -> Vec<
 
 impl SweepPlan {
     /// Load a sweep file and the rig configuration it names (relative to it); every error
-    /// names the file and the key.
+    /// names the file and the key. A path that is not on disk but names a built-in file, or
+    /// `builtin:NAME`, reads the copy embedded in the binary ([`crate::builtin`]).
     pub fn load(sweep_file: &Path) -> anyhow::Result<Self> {
-        let cfg = SweepConfig::load(sweep_file)?;
-        let base = sweep_file.parent().unwrap_or(Path::new("."));
-        let rig_path = base.join(&cfg.rig);
-        let rig_text = std::fs::read_to_string(&rig_path).with_context(|| {
-            format!(
-                "reading {} (key `rig` of {})",
-                rig_path.display(),
-                sweep_file.display()
-            )
-        })?;
-        let mut rig =
-            sim_rig::config::RigConfig::from_toml_str(&rig_text, &rig_path.display().to_string())?;
+        let sweep = ConfigPath::resolve(sweep_file)?;
+        let cfg = SweepConfig::from_toml_str(&sweep.read()?, &sweep.to_string())?;
+        let rig_path = sweep
+            .join(&cfg.rig)
+            .with_context(|| format!("key `rig` of {sweep}"))?;
+        let rig_text = rig_path
+            .read()
+            .with_context(|| format!("key `rig` of {sweep}"))?;
+        let mut rig = sim_rig::config::RigConfig::from_toml_str(&rig_text, &rig_path.to_string())?;
         if let Some(files) = &cfg.servo_calibration {
             for (wing, file) in Wing::BOTH.into_iter().zip(files) {
-                let p = base.join(file);
-                let text = std::fs::read_to_string(&p).with_context(|| {
-                    format!(
-                        "reading {} (key `servo_calibration` of {})",
-                        p.display(),
-                        sweep_file.display()
-                    )
-                })?;
-                rig.load_calibration(wing, &text, &p.display().to_string())?;
+                let p = sweep
+                    .join(file)
+                    .and_then(|p| Ok((p.read()?, p)))
+                    .with_context(|| format!("key `servo_calibration` of {sweep}"))?;
+                rig.load_calibration(wing, &p.0, &p.1.to_string())?;
             }
         }
-        Self::from_parts(cfg, rig, sweep_file.display().to_string())
+        Self::from_parts(cfg, rig, sweep.to_string())
     }
 
     /// The plan of a run folder written by [`SweepRun::create`](super::SweepRun::create) (for `--resume`).

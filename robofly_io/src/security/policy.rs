@@ -83,6 +83,7 @@ fn rig_outputs(t: &Topics) -> Vec<String> {
         &t.joint_states,
         &t.diagnostics,
         &t.tf_static,
+        &t.rig_description,
     ]
     .iter()
     .map(|n| rt(n))

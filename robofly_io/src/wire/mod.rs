@@ -12,9 +12,11 @@
 //! and `MSG: pkg/Type`.
 
 mod msgs;
+mod scaling;
 mod schema;
 
 pub use msgs::*;
+pub use scaling::*;
 pub use schema::{definition, schema_text_for};
 
 use byteorder::LittleEndian;

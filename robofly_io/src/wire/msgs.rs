@@ -259,6 +259,14 @@ pub struct Clock {
 }
 ros_message!(Clock, "rosgraph_msgs", "Clock");
 
+/// `std_msgs/msg/String`.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct StringMsg {
+    /// The text.
+    pub data: String,
+}
+ros_message!(StringMsg, "std_msgs", "String");
+
 /// `std_srvs/srv/Trigger` request (empty; rosidl adds a placeholder byte).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct TriggerRequest {

@@ -60,6 +60,9 @@ pub struct RigNodeConfig {
     pub static_transforms: Vec<TransformStamped>,
     /// Name of the ROS 2 node (in the namespace of `topics`); default `rig`.
     pub node_name: String,
+    /// What the rig is ([`crate::description::RigDescription`] as TOML), published once,
+    /// latched, on `<namespace>/rig/description`; `None`: no description publisher.
+    pub description: Option<String>,
 }
 
 impl Default for RigNodeConfig {
@@ -88,6 +91,7 @@ impl Default for RigNodeConfig {
             topics: topics::Topics::default(),
             static_transforms: Vec::new(),
             node_name: "rig".into(),
+            description: None,
         }
     }
 }

@@ -16,6 +16,7 @@ pub(super) struct Endpoints {
     pub(super) diagnostics: Box<dyn Publisher<DiagnosticArray>>,
     pub(super) clock: Option<Box<dyn Publisher<Clock>>>,
     pub(super) tf_static: Option<Box<dyn Publisher<TFMessage>>>,
+    pub(super) description: Option<Box<dyn Publisher<StringMsg>>>,
     pub(super) setpoints: Box<dyn Subscriber<JointTrajectory>>,
     pub(super) begin: Box<dyn ServiceServer<BeginSegmentRequest, BeginSegmentResponse>>,
     pub(super) tare: Box<dyn ServiceServer<TriggerRequest, TriggerResponse>>,
@@ -44,6 +45,10 @@ impl Endpoints {
                 None
             } else {
                 Some(t.publisher(&n.tf_static, topics::tf_static_qos())?)
+            },
+            description: match cfg.description {
+                Some(_) => Some(t.publisher(&n.rig_description, topics::rig_description_qos())?),
+                None => None,
             },
             setpoints: t.subscriber(&n.joint_setpoints, topics::setpoint_qos())?,
             begin: t.service_server(&n.begin_segment, topics::BEGIN_SEGMENT_TYPE)?,

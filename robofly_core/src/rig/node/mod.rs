@@ -238,6 +238,7 @@ impl<'b, B: RigBackend> RigNode<'b, B> {
     pub fn run(mut self, stop: &AtomicBool) -> Result<RigReport, RigError> {
         let t0_ns = self.now_ns;
         self.publish_tf_static()?;
+        self.publish_description()?;
         self.publish_clock(true)?;
         let mut parking = false;
         loop {

@@ -202,6 +202,16 @@ impl<B: RigBackend> RigNode<'_, B> {
         Ok(())
     }
 
+    /// Publish the rig's description once (latched, like `/tf_static`).
+    pub(super) fn publish_description(&mut self) -> Result<(), RigError> {
+        let (Some(p), Some(text)) = (self.io.description.as_mut(), self.cfg.description.as_ref())
+        else {
+            return Ok(());
+        };
+        p.publish(&StringMsg { data: text.clone() })?;
+        Ok(())
+    }
+
     /// Publish `/clock` when its period has passed (or `force`); in lock-step while waiting,
     /// the same time again at most every 50 ms of wall time is not needed: the clock only
     /// moves with the rig.
