@@ -29,7 +29,13 @@ fn cli(args: &[&str]) -> String {
         "robofly {args:?}: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    String::from_utf8(o.stdout).expect("utf-8")
+    // The role exits from inside the test: its stdout is libtest's header, then the command's.
+    let out = String::from_utf8(o.stdout).expect("utf-8");
+    let marker = format!("test {TEST} ... ");
+    match out.find(&marker) {
+        Some(i) => out[i + marker.len()..].to_string(),
+        None => out,
+    }
 }
 
 fn client<Req: RosMessage, Resp: RosMessage>(
@@ -47,39 +53,77 @@ fn scaling_services_answer_as_the_commands() {
     if robofly_tests::role::isolate(ROLE, TEST).is_some() {
         return;
     }
-    let service = robofly_tests::role::spawn_role(ROLE, TEST, &["scaling-service"]);
+    // The node's stderr (the DDS library may write much) into a file, never a full pipe.
+    let log = tempfile::NamedTempFile::new().expect("log");
+    let service = Command::new(std::env::current_exe().expect("exe"))
+        .args(["--exact", TEST, "--nocapture", "--test-threads=1"])
+        .env(ROLE, "scaling-service")
+        .stdout(Stdio::piped())
+        .stderr(log.reopen().expect("log"))
+        .spawn()
+        .expect("service");
+
     let mut t = Ros2Transport::create("scaling_client", NetworkConfig::from_env().expect("net"))
         .expect("participant");
     let mut pair = pair_answers(&mut t);
     maneuver_answers(&mut t);
     predict_answers(&mut t);
     // Still serving after the refusals.
+    assert!(call(&mut pair, ScalingPairRequest::default()).success);
+    let killed = Command::new("kill")
+        .args(["-TERM", &service.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(killed.success());
+    let o = service.wait_with_output().expect("service");
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
     assert!(
-        pair.call(ScalingPairRequest::default(), TIMEOUT)
-            .expect("pair")
-            .success
+        o.status.success(),
+        "{out}\n{}",
+        std::fs::read_to_string(log.path()).unwrap_or_default()
     );
-    let (out, _) = robofly_tests::role::stop_rig(service);
+    // At least every request (a repeated call is answered again).
+    let counts: Vec<u64> = out
+        .split("answered ")
+        .nth(1)
+        .unwrap_or_default()
+        .split(", ")
+        .map(|w| w.split(' ').next().unwrap_or_default().parse().unwrap_or(0))
+        .collect();
     assert!(
-        out.contains("answered 6 pair, 2 maneuver, 6 predict request(s)"),
+        counts.len() == 3 && counts[0] >= 6 && counts[1] >= 2 && counts[2] >= 6,
         "{out}"
     );
 }
 
 const TIMEOUT: Duration = Duration::from_secs(60);
 
+/// A call, repeated (up to 12 × 5 s) while no reply comes: a reply sent before the service's
+/// reply writer has matched this client's reader is lost (volatile), as in any ROS 2 service;
+/// the services are pure functions, so a repeated request is answered alike.
+fn call<Req: RosMessage, Resp: RosMessage>(
+    c: &mut Box<dyn ServiceClient<Req, Resp>>,
+    req: Req,
+) -> Resp {
+    let mut last = None;
+    for _ in 0..12 {
+        match c.call(req.clone(), Duration::from_secs(5)) {
+            Ok(r) => return r,
+            Err(e) => last = Some(e),
+        }
+    }
+    panic!("no reply: {last:?}")
+}
+
 type PairClient = Box<dyn ServiceClient<ScalingPairRequest, ScalingPairResponse>>;
 
 fn pair_answers(t: &mut Ros2Transport) -> PairClient {
-    let timeout = TIMEOUT;
     let mut pair = client::<ScalingPairRequest, ScalingPairResponse>(
         t,
         "/robofly/scaling/pair",
         robofly_io::topics::SCALING_PAIR_TYPE,
     );
-    let r = pair
-        .call(ScalingPairRequest::default(), timeout)
-        .expect("pair");
+    let r = call(&mut pair, ScalingPairRequest::default());
     assert!(r.success, "{}", r.message);
     assert_eq!(r.json, cli(&["scale", "--json"]));
     let v: serde_json::Value = serde_json::from_str(&r.json).expect("json");
@@ -88,15 +132,13 @@ fn pair_answers(t: &mut Ros2Transport) -> PairClient {
         v["matched_frequency_hz"].as_f64(),
         Some(r.robot_frequency_hz)
     );
-    let r = pair
-        .call(
-            ScalingPairRequest {
-                fly_frequency_hz: 200.0,
-                robot_frequency_hz: 0.26,
-            },
-            timeout,
-        )
-        .expect("pair 0.26");
+    let r = call(
+        &mut pair,
+        ScalingPairRequest {
+            fly_frequency_hz: 200.0,
+            robot_frequency_hz: 0.26,
+        },
+    );
     assert_eq!(
         r.json,
         cli(&[
@@ -110,15 +152,13 @@ fn pair_answers(t: &mut Ros2Transport) -> PairClient {
     );
     assert_eq!(r.robot_frequency_hz, 0.26);
     for bad in [f64::NAN, -1.0, 1e9] {
-        let r = pair
-            .call(
-                ScalingPairRequest {
-                    fly_frequency_hz: 0.0,
-                    robot_frequency_hz: bad,
-                },
-                timeout,
-            )
-            .expect("an answer");
+        let r = call(
+            &mut pair,
+            ScalingPairRequest {
+                fly_frequency_hz: 0.0,
+                robot_frequency_hz: bad,
+            },
+        );
         assert!(
             !r.success && r.message.contains("robot frequency"),
             "{bad}: {}",
@@ -129,26 +169,25 @@ fn pair_answers(t: &mut Ros2Transport) -> PairClient {
 }
 
 fn maneuver_answers(t: &mut Ros2Transport) {
-    let timeout = TIMEOUT;
     let mut man = client::<ManeuverWingbeatRequest, ManeuverWingbeatResponse>(
         t,
         "/robofly/scaling/maneuver",
         robofly_io::topics::MANEUVER_WINGBEAT_TYPE,
     );
-    // Beyond the rig's stroke limit of 60°: scaled down, as the command does.
+    // Beyond the rig's stroke limit of 80°: scaled down, as the command does.
     let req = ManeuverWingbeatRequest {
         maneuver: "fz_up=1.0".into(),
-        max_stroke_deg: 60.0,
+        max_stroke_deg: 80.0,
         ..Default::default()
     };
-    let r = man.call(req, timeout).expect("maneuver");
+    let r = call(&mut man, req);
     assert!(r.success, "{}", r.message);
     let args = [
         "maneuver",
         "--maneuver",
         "fz_up=1.0",
         "--max-stroke-deg",
-        "60",
+        "80",
     ];
     assert_eq!(r.toml, cli(&args));
     assert_eq!(r.json, cli(&[&args[..], &["--format", "json"]].concat()));
@@ -159,15 +198,13 @@ fn maneuver_answers(t: &mut Ros2Transport) {
         "{:?}",
         r.provenance
     );
-    let r = man
-        .call(
-            ManeuverWingbeatRequest {
-                maneuver: "no_such_maneuver=0.5".into(),
-                ..Default::default()
-            },
-            timeout,
-        )
-        .expect("an answer");
+    let r = call(
+        &mut man,
+        ManeuverWingbeatRequest {
+            maneuver: "no_such_maneuver=0.5".into(),
+            ..Default::default()
+        },
+    );
     assert!(
         !r.success && r.message.contains("no_such_maneuver"),
         "{}",
@@ -176,24 +213,21 @@ fn maneuver_answers(t: &mut Ros2Transport) {
 }
 
 fn predict_answers(t: &mut Ros2Transport) {
-    let timeout = TIMEOUT;
     let mut pred = client::<PredictLoadsRequest, PredictLoadsResponse>(
         t,
         "/robofly/scaling/predict",
         robofly_io::topics::PREDICT_LOADS_TYPE,
     );
     for scale in ["fly", "robot"] {
-        let r = pred
-            .call(
-                PredictLoadsRequest {
-                    maneuver: "mx=0.5".into(),
-                    scale: scale.into(),
-                    samples: 200,
-                    ..Default::default()
-                },
-                timeout,
-            )
-            .expect("predict");
+        let r = call(
+            &mut pred,
+            PredictLoadsRequest {
+                maneuver: "mx=0.5".into(),
+                scale: scale.into(),
+                samples: 200,
+                ..Default::default()
+            },
+        );
         assert!(r.success, "{}", r.message);
         let out = cli(&[
             "predict",
@@ -216,15 +250,13 @@ fn predict_answers(t: &mut Ros2Transport) {
     let dir = tempfile::tempdir().expect("tempdir");
     let file = dir.path().join("wb.toml");
     std::fs::write(&file, &wb).expect("write");
-    let r = pred
-        .call(
-            PredictLoadsRequest {
-                wingbeat: wb,
-                ..Default::default()
-            },
-            timeout,
-        )
-        .expect("predict text");
+    let r = call(
+        &mut pred,
+        PredictLoadsRequest {
+            wingbeat: wb,
+            ..Default::default()
+        },
+    );
     assert!(r.success, "{}", r.message);
     let out = cli(&[
         "predict",
@@ -259,7 +291,7 @@ fn predict_answers(t: &mut Ros2Transport) {
             "samples",
         ),
     ] {
-        let r = pred.call(req, timeout).expect("an answer");
+        let r = call(&mut pred, req);
         assert!(
             !r.success && r.message.contains(what),
             "{what}: {}",
