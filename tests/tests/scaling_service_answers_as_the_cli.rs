@@ -44,7 +44,7 @@ fn client<Req: RosMessage, Resp: RosMessage>(
     ty: &str,
 ) -> Box<dyn ServiceClient<Req, Resp>> {
     let mut c = t.service_client::<Req, Resp>(name, ty).expect("client");
-    assert!(c.wait_ready(Duration::from_secs(60)), "{name} not ready");
+    assert!(c.wait_ready(TIMEOUT), "{name} not ready");
     c
 }
 
