@@ -291,8 +291,9 @@ fn the_report_renders_in_headless_chromium_without_errors() {
                 dom.contains("data-rendered=\"yes\""),
                 "the page's script did not run:\n{log}"
             );
+            // Only the full variant: panel (c) has nothing to show and is left out.
             assert!(
-                dom.contains(&format!("data-plots=\"{}\"", 1 + 5 * MANEUVERS.len())),
+                dom.contains(&format!("data-plots=\"{}\"", 1 + 4 * MANEUVERS.len())),
                 "plots in the DOM"
             );
             assert!(

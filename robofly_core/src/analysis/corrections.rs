@@ -3,7 +3,7 @@
 //! the results show them (CSV columns, the report's drift table).
 //!
 //! With `robot_mean` the corrected mean of a result, the window's uncorrected mean is
-//! `robot_mean + static_robot + drift_robot` (stroke-plane frame, about the rig origin), and the
+//! `robot_mean + static_robot + zero_robot + drift_robot` (stroke-plane frame, about the rig origin), and the
 //! uncorrected increment `measured_star + static_star + drift_star`.
 
 use serde::Serialize;
@@ -25,6 +25,9 @@ pub struct Corrections {
     pub static_robot: [f64; 6],
     /// The static load's part of the increment, removed (seed units).
     pub static_star: [f64; 6],
+    /// The sensor's zero subtracted ([`super::zero`]: taken at rest in the park pose,
+    /// interpolated to the window's middle), stroke-plane frame (N, N·m); zero without one.
+    pub zero_robot: [f64; 6],
     /// Rig time of the middle of the averaging window (s): where the drift is evaluated.
     pub window_mid_s: f64,
     /// Drift block of a maneuver condition (1 = between the baseline and its first repeat);
@@ -48,6 +51,7 @@ impl Default for Corrections {
             tare_reported: false,
             static_robot: [0.0; 6],
             static_star: [0.0; 6],
+            zero_robot: [0.0; 6],
             window_mid_s: 0.0,
             drift_block: None,
             drift_robot: [0.0; 6],
@@ -62,7 +66,7 @@ impl Corrections {
     /// CSV columns of [`Corrections::csv_values`].
     pub fn csv_columns() -> Vec<String> {
         let mut c: Vec<String> = vec!["static_load".into(), "tare_ns".into()];
-        for p in ["static", "static_star"] {
+        for p in ["static", "static_star", "zero"] {
             c.extend(AXES.iter().map(|a| format!("{p}_{a}")));
         }
         c.extend(["window_mid_s".into(), "drift_block".into()]);
@@ -79,7 +83,13 @@ impl Corrections {
             self.static_load.clone(),
             self.tare_ns.map(|t| t.to_string()).unwrap_or_default(),
         ];
-        f.extend(self.static_robot.iter().chain(&self.static_star).map(e));
+        f.extend(
+            self.static_robot
+                .iter()
+                .chain(&self.static_star)
+                .chain(&self.zero_robot)
+                .map(e),
+        );
         f.push(self.window_mid_s.to_string());
         f.push(self.drift_block.map(|b| b.to_string()).unwrap_or_default());
         f.extend(self.drift_robot.iter().chain(&self.drift_star).map(e));

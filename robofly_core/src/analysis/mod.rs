@@ -28,6 +28,10 @@ pub struct WindowSpan {
     pub window_ns: (i64, i64),
     /// The segment: its first and last setpoint (rig time, ns).
     pub segment_ns: (i64, i64),
+    /// The sensor's zero taken in the segment `[from, to)` (rig time, ns; at rest in the park
+    /// pose before the wingbeats, [`zero`]); `None` without one.
+    #[serde(default)]
+    pub zero_ns: Option<(i64, i64)>,
 }
 
 pub mod corrections;
@@ -37,6 +41,8 @@ pub mod static_load;
 pub mod stream;
 pub mod time_base;
 pub mod tracking;
+pub mod trend;
+pub mod zero;
 
 use kinematics::maneuver::{Axis, Maneuver};
 use kinematics::nondim::NondimScales;

@@ -10,9 +10,11 @@
 //!
 //! **The tare.** The rig node reports the tare in force on its diagnostics (`tare_ns`: rig
 //! time of the tare request, `tare_pose_rad`: the six measured joint angles then, or `none`).
-//! A sweep never tares; the simulated rig restarts its transducer with every segment, so in a
-//! sweep on the built-in rig the sensor always reads against its untared zero — the unloaded
-//! transducer — and the whole static load at the executed pose is what is subtracted. A
+//! A sweep never tares the hardware; the simulated rig restarts its transducer with every
+//! segment, so in a sweep on the built-in rig the sensor always reads against its untared zero —
+//! the unloaded transducer — and the whole static load at the executed pose is what is
+//! subtracted. The sensor's offset is then taken out by the zeros the sweep records at rest in
+//! the park pose ([`super::zero`]). A
 //! recording without tare reports (an older bag, a rig driver that does not report) is
 //! treated the same way and says so; a tare inside an averaging window makes the window
 //! defective.

@@ -306,6 +306,7 @@ mod tests {
             file_index: 0,
             window_ns: (from * DT, to * DT),
             segment_ns: (from * DT, to * DT),
+            zero_ns: None,
         }
     }
 

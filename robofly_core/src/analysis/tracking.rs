@@ -717,6 +717,7 @@ mod tests {
                             file_index: file,
                             window_ns: (from, to),
                             segment_ns: (start, end),
+                            zero_ns: None,
                         },
                     ),
                     track("", &mem, from, to, 1_000_000, &m).expect("track"),
@@ -731,6 +732,7 @@ mod tests {
                 file_index: 0,
                 window_ns: (20_000_000_000, 21_000_000_000),
                 segment_ns: (20_000_000_000, 21_000_000_000),
+                zero_ns: None,
             },
         ));
         let windows: Vec<(&str, WindowSpan)> =

@@ -144,6 +144,8 @@ impl JointTrajectorySource for BlendedTrajectory {
 /// range between the park pose and the wingbeat's angles (no overshoot past a joint limit)
 /// and ends at rest (`s = 1`, `s' = s'' = 0`).
 pub struct SegmentTrajectory {
+    /// Rest in the park pose before the blend (s).
+    rest_s: f64,
     blended: BlendedTrajectory,
     park: [f64; JOINTS],
     out_at_s: f64,
@@ -161,6 +163,7 @@ impl SegmentTrajectory {
         blend_out_s: f64,
     ) -> Self {
         SegmentTrajectory {
+            rest_s: 0.0,
             blended: BlendedTrajectory::new(park, blend_s, wingbeat, robot_frequency_hz),
             park,
             out_at_s: blend_s + wingbeats as f64 / robot_frequency_hz,
@@ -168,14 +171,30 @@ impl SegmentTrajectory {
         }
     }
 
+    /// The same segment after `rest_s` (s) at rest in the park pose (the sensor's zero is
+    /// taken there).
+    pub fn after_rest(self, rest_s: f64) -> Self {
+        SegmentTrajectory {
+            rest_s: rest_s.max(0.0),
+            ..self
+        }
+    }
+
     /// Length of the segment (s of robot time).
     pub fn duration_s(&self) -> f64 {
-        self.out_at_s + self.blend_out_s
+        self.rest_s + self.out_at_s + self.blend_out_s
     }
 }
 
 impl JointTrajectorySource for SegmentTrajectory {
     fn sample(&self, t_s: f64) -> JointSetpoint {
+        if t_s < self.rest_s {
+            return JointSetpoint {
+                position: self.park,
+                ..JointSetpoint::default()
+            };
+        }
+        let t_s = t_s - self.rest_s;
         let w = self.blended.sample(t_s);
         if t_s <= self.out_at_s {
             return w;
@@ -236,6 +255,17 @@ mod tests {
         for j in 0..JOINTS {
             assert!((end.position[j] - park[j]).abs() < 1e-12);
             assert!(end.velocity[j].abs() < 1e-9 && end.acceleration[j].abs() < 1e-9);
+        }
+        // With a rest first: at rest in the park pose through it, then the same segment, late.
+        let r = SegmentTrajectory::new(park, 3.0, &wb, 0.26, 2, 2.0).after_rest(2.0);
+        assert!((r.duration_s() - (s.duration_s() + 2.0)).abs() < 1e-12);
+        for t in [0.0, 1.0, 1.999] {
+            let p = r.sample(t);
+            assert_eq!(p.position, park);
+            assert!(p.velocity.iter().chain(&p.acceleration).all(|v| *v == 0.0));
+        }
+        for t in [2.0, 3.5, 9.0, r.duration_s()] {
+            assert_eq!(r.sample(t).position, s.sample(t - 2.0).position);
         }
     }
 }

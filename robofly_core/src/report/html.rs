@@ -65,24 +65,28 @@ const STYLE: &str = "
 body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;margin:0;color:#222;background:#fafafa}
 header{background:#223;color:#eee;padding:10px 20px}
 header h1{margin:4px 0 6px;font-size:22px}
-header ul{margin:4px 0;padding-left:18px;font-size:12px;color:#ccd}
+header ul{margin:4px 0;padding-left:18px;font-size:13px;color:#ccd}
 nav{position:sticky;top:0;background:#fff;border-bottom:1px solid #ccc;padding:6px 20px;z-index:2}
 nav a{margin-right:14px;text-decoration:none;color:#2450b0;font-weight:600}
 .page{scroll-margin-top:40px;padding:12px 20px 30px;border-bottom:3px solid #ddd;background:#fff}
 body:has(.page:target) .page:not(:target){display:none}
 h2{margin:6px 0}
 figure{margin:10px 0}
-figcaption{font-size:13px;color:#444;max-width:1020px}
-svg{max-width:100%;height:auto}
+figcaption{font-size:14px;color:#444;max-width:75em}
+svg{width:100%;height:auto}
+figure.grid{max-width:1500px}
 .row{display:flex;flex-wrap:wrap;gap:10px}
-.row figure{flex:0 1 500px}
-table{border-collapse:collapse;font-size:12px;margin:8px 0}
+.row figure{flex:1 1 560px;max-width:760px}
+table{border-collapse:collapse;font-size:13px;margin:8px 0}
 th,td{border:1px solid #ccc;padding:2px 6px;text-align:right}
 th{background:#eef}
 td.l,th.l{text-align:left}
-.legend span{display:inline-block;margin-right:14px;font-size:12px}
+details.data{font-size:13px;margin:2px 0 8px}
+details.data table{display:inline-table;vertical-align:top;margin-right:12px}
+caption{text-align:left;font-weight:600}
+.legend span{display:inline-block;margin-right:14px;font-size:13px}
 .sw{display:inline-block;width:22px;height:4px;vertical-align:middle;margin-right:4px}
-.note{font-size:12px;color:#555;max-width:1020px}
+.note{font-size:13px;color:#555;max-width:75em}
 #report-errors{background:#fdd;color:#900;border:2px solid #c00;padding:8px;margin:8px 20px}
 ";
 
@@ -103,6 +107,77 @@ const SCRIPT: &str = "
   });
 })();
 ";
+
+/// A chart and, folded under it, the table of every series it plots.
+fn chart_with_table(axes: &Axes, lines: &[Line], size: (u32, u32)) -> Result<String, ReportError> {
+    let svg = plot::chart(axes, lines, size)?;
+    Ok(format!("{svg}{}", series_tables(&[(axes, lines)])))
+}
+
+/// A grid of charts and the tables of their series.
+fn with_table(svg: String, panels: &[(Axes, Vec<Line>)]) -> String {
+    let p: Vec<(&Axes, &[Line])> = panels.iter().map(|(a, l)| (a, l.as_slice())).collect();
+    format!("{svg}{}", series_tables(&p))
+}
+
+/// `<details>` with one table per chart: a row per x, a column per labelled series (and the
+/// band's limits where there is one), every value the chart draws.
+fn series_tables(charts: &[(&Axes, &[Line])]) -> String {
+    let mut s =
+        String::from("<details class=\"data\"><summary>the numbers of this chart</summary>");
+    for (axes, lines) in charts {
+        let mut xs: Vec<f64> = lines
+            .iter()
+            .flat_map(|l| l.points.iter().map(|p| p.0))
+            .filter(|x| x.is_finite())
+            .collect();
+        xs.sort_by(f64::total_cmp);
+        xs.dedup();
+        let cols: Vec<&Line> = lines.iter().filter(|l| !l.points.is_empty()).collect();
+        let _ = write!(
+            s,
+            "<table><caption>{}</caption><tr><th class=\"l\">{}</th>",
+            esc(&axes.title),
+            esc(&axes.x_label)
+        );
+        for l in &cols {
+            let name = if l.label.is_empty() {
+                "(unlabelled)"
+            } else {
+                l.label.as_str()
+            };
+            let _ = write!(s, "<th>{}</th>", esc(name));
+            if !l.band.is_empty() {
+                let _ = write!(s, "<th>{0} − SD</th><th>{0} + SD</th>", esc(name));
+            }
+        }
+        let _ = write!(s, "</tr>");
+        for x in &xs {
+            let _ = write!(s, "<tr><td class=\"l\">{}</td>", n(*x));
+            for l in &cols {
+                let v = l
+                    .points
+                    .iter()
+                    .find(|p| p.0 == *x)
+                    .map_or(f64::NAN, |p| p.1);
+                let _ = write!(s, "<td>{}</td>", n(v));
+                if !l.band.is_empty() {
+                    let b = l.band.iter().find(|b| b.0 == *x);
+                    let _ = write!(
+                        s,
+                        "<td>{}</td><td>{}</td>",
+                        n(b.map_or(f64::NAN, |b| b.1)),
+                        n(b.map_or(f64::NAN, |b| b.2))
+                    );
+                }
+            }
+            let _ = write!(s, "</tr>");
+        }
+        let _ = write!(s, "</table>");
+    }
+    s.push_str("</details>");
+    s
+}
 
 /// The whole document.
 pub fn render(report: &Report) -> Result<String, ReportError> {
@@ -158,7 +233,10 @@ fn band(t: &Trace, k: usize) -> Vec<(f64, f64, f64)> {
         .collect()
 }
 
-fn phase_axes(k: usize, legend: bool) -> Axes {
+/// The axes of component `k` over the wingbeat: stroke reversal marked (supination at
+/// `reversal`); the left–right antisymmetric components (F*y, M*x, M*z: zero for a symmetric
+/// wingbeat) on a range symmetric about zero.
+fn phase_axes(k: usize, legend: bool, reversal: f64) -> Axes {
     Axes {
         title: format!("{} over the wingbeat", star_name(k)),
         x_label: "phase of the wingbeat (–)".into(),
@@ -166,6 +244,8 @@ fn phase_axes(k: usize, legend: bool) -> Axes {
         x_range: Some((0.0, 1.0)),
         legend,
         legend_lower: false,
+        y_symmetric: matches!(k, 1 | 3 | 5),
+        x_marks: vec![reversal],
     }
 }
 
@@ -183,7 +263,7 @@ fn global_page(s: &mut String, report: &Report) -> Result<(), ReportError> {
                         phase_line("QS translational", BLUE, t, &t.qs_translational, k),
                         phase_line("QS transl. + rotational (η̇)", RED, t, &t.qs_corrected, k),
                     ];
-                    (phase_axes(k, k == 0), lines)
+                    (phase_axes(k, k == 0, report.reversal), lines)
                 })
                 .collect();
             let _ = writeln!(
@@ -192,9 +272,10 @@ fn global_page(s: &mut String, report: &Report) -> Result<(), ReportError> {
                  measurement (grey; mean of the {} kept wingbeats, band ± one standard deviation across them), the \
                  quasi-steady model with translational forces only (blue) and with the corrected rotational force (red, \
                  wing pitch rate η̇). The measurement holds the wings' inertia and added mass, which the quasi-steady \
-                 model leaves out; they average out over the wingbeat. These are total loads: they hold the sensor's zero (the tare in \
-                 force, or the untared zero: see the header), which the increments of the maneuver pages cancel. {UNITS_NOTE}</figcaption></figure>",
-                plot::grid(&panels, GRID)?,
+                 model leaves out; they average out over the wingbeat. These are total loads, relative to the sensor's zero: taken at rest in \
+                 the park pose before each block of conditions and after the last (the header says how; without it the totals \
+                 hold the sensor's offset, which only the increments of the maneuver pages cancel). {UNITS_NOTE}</figcaption></figure>",
+                with_table(plot::grid(&panels, GRID)?, &panels),
                 t.wingbeats
             );
         }
@@ -285,6 +366,7 @@ fn step_axes(title: String, y: String, falling: bool) -> Axes {
         x_range: None,
         legend: true,
         legend_lower: falling,
+        ..Axes::default()
     }
 }
 
@@ -372,7 +454,7 @@ fn components_figure(s: &mut String, p: &Page) -> Result<(), ReportError> {
                         lines.push(l);
                     }
                 }
-                (phase_axes(k, false), lines)
+                (phase_axes(k, false, report.reversal), lines)
             })
             .collect();
         let _ = writeln!(
@@ -382,7 +464,7 @@ fn components_figure(s: &mut String, p: &Page) -> Result<(), ReportError> {
              <span><i class=\"sw\" style=\"background:rgb({},{},{})\"></i>global wingbeat</span>\
              <span><i class=\"sw\" style=\"background:linear-gradient(90deg,rgb({},{},{}),rgb({},{},{}))\"></i>steps of the full \
              maneuver, shading to full colour at {:.2} × max</span></span> {UNITS_NOTE}</figcaption></figure>",
-            plot::grid(&panels, GRID)?,
+            with_table(plot::grid(&panels, GRID)?, &panels),
             GREY.0,
             GREY.1,
             GREY.2,
@@ -421,13 +503,54 @@ fn step_figure(s: &mut String, p: &Page) -> Result<(), ReportError> {
         )
         .dashed(),
     ];
+    let mut lines = lines;
+    // The trend lines and their statistics (analysis::trend).
+    let fit_of = |f: &dyn Fn(&ConditionView) -> f64| crate::analysis::trend::fit(&pts(f));
+    let measured_fit = fit_of(&|c| measured(c, ax));
+    let qs_fit = fit_of(&|c| c.qs.corrected[ax]);
+    if let Some(t) = measured_fit {
+        let (x0, x1) = full
+            .iter()
+            .map(|c| c.result.fraction)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(x), b.max(x))
+            });
+        lines.push(
+            Line::new(
+                "measured trend (least squares)",
+                RED,
+                vec![
+                    (x0, t.intercept + t.slope * x0),
+                    (x1, t.intercept + t.slope * x1),
+                ],
+            )
+            .width(1)
+            .dashed(),
+        );
+    }
+    let stat = |name: &str, t: Option<crate::analysis::trend::TrendFit>| -> String {
+        t.map_or(String::new(), |t| {
+            format!(
+                " {name}: slope {} per × max, intercept {}, R² {} (n = {}, 95 % intervals, Student's t).",
+                crate::report::results::pm(t.slope, t.slope_ci95),
+                crate::report::results::pm(t.intercept, t.intercept_ci95),
+                t.r2.map_or("–".into(), |r| format!("{r:.4}")),
+                t.n
+            )
+        })
+    };
+    let stats = format!(
+        "{}{}",
+        stat("Measured", measured_fit),
+        stat("QS (η̇)", qs_fit)
+    );
     let _ = writeln!(
         s,
         "<figure>{}<figcaption><b>(b)</b> Δ{q} on the maneuver's axis against the step, relative to the global wingbeat: the \
-         maneuver model's target, the rig's measurement scaled to the fly, and the quasi-steady model of the same wingbeat \
-         with translational forces only, with the corrected rotational force (η̇), and with the seed's erroneous one (α̇, \
-         dashed, for reference).</figcaption></figure>",
-        plot::chart(
+         maneuver model's target, the rig's measurement scaled to the fly (dashed: its least-squares line), and the \
+         quasi-steady model of the same wingbeat with translational forces only, with the corrected rotational force (η̇), \
+         and with the seed's erroneous one (α̇, dashed, for reference).{}</figcaption></figure>",
+        chart_with_table(
             &step_axes(
                 format!("{m}: Δ{q} against the step"),
                 format!("Δ{q} (seed units)"),
@@ -435,7 +558,8 @@ fn step_figure(s: &mut String, p: &Page) -> Result<(), ReportError> {
             ),
             &lines,
             CHART
-        )?
+        )?,
+        esc(&stats)
     );
     Ok(())
 }
@@ -470,12 +594,22 @@ fn variants_figure(s: &mut String, p: &Page) -> Result<(), ReportError> {
             .markers(),
         );
     }
+    if vlines.len() < 2 {
+        // Only the full maneuver: nothing the panel would add to (b).
+        let _ = writeln!(
+            s,
+            "<p class=\"note\">(c) the variants: not in this sweep (only {}); \
+             <code>config/sweeps/variants.toml</code> runs full, θ-, η- and φ-only.</p>",
+            vlines.first().map_or("none".to_string(), |l| esc(&l.label))
+        );
+        return Ok(());
+    }
     let _ = writeln!(
         s,
         "<figure>{}<figcaption><b>(c)</b> The contributions of the three wing angles: Δ{q} measured for the full maneuvering \
          wingbeat and for wingbeats where only θ, only η or only φ follows the maneuver (the others the global \
          wingbeat).{}</figcaption></figure>",
-        plot::chart(
+        chart_with_table(
             &step_axes(
                 format!("{m}: variants"),
                 format!("Δ{q} measured (seed units)"),
@@ -519,7 +653,7 @@ fn off_axis_figure(s: &mut String, p: &Page) -> Result<(), ReportError> {
         s,
         "<figure>{}<figcaption>Off-axis increments (measured, full maneuver): what the maneuver changes on the five other \
          components.</figcaption></figure>",
-        plot::chart(
+        chart_with_table(
             &step_axes(
                 format!("{m}: off-axis increments"),
                 "ΔF*, ΔM* (seed units)".into(),
@@ -558,7 +692,7 @@ fn tracking_figure(s: &mut String, p: &Page) -> Result<(), ReportError> {
         s,
         "<figure>{}<figcaption>Joint tracking error per step: RMS of executed − commanded angle over the averaging window, \
          the larger of the two wings (full maneuver).</figcaption></figure>",
-        plot::chart(
+        chart_with_table(
             &step_axes(
                 format!("{m}: joint tracking error"),
                 "RMS tracking error (°)".into(),

@@ -55,6 +55,10 @@ pub mod files {
     pub const RESULTS_JSON: &str = "results.json";
     /// The truth-term decomposition (built-in simulated rig only).
     pub const DECOMPOSITION_CSV: &str = "decomposition.csv";
+    /// The trend lines (slope, intercept, R², 95 % intervals) per maneuver, variant, series.
+    pub const TRENDS_CSV: &str = "trends.csv";
+    /// The same as JSON.
+    pub const TRENDS_JSON: &str = "trends.json";
 }
 
 /// Errors of the report.
@@ -142,6 +146,9 @@ pub struct Report {
     pub baseline: BaselineMeans,
     /// Phase bins of the traces.
     pub bins: usize,
+    /// Phase of the stroke reversal inside the wingbeat (supination: the end of the
+    /// downstroke, the baseline wingbeat's `down_up`); pronation is at 0 and 1.
+    pub reversal: f64,
 }
 
 impl Report {
@@ -265,6 +272,7 @@ pub fn build(inp: &Inputs) -> Result<Report, ReportError> {
         maneuvers: inp.maneuvers.clone(),
         baseline,
         bins: BINS,
+        reversal: base.wingbeat.down_up,
     })
 }
 
@@ -307,7 +315,16 @@ pub struct SweepTables<'a> {
 /// `<maneuver>.svg` chart per maneuver with results, `decomposition.csv` when there is one,
 /// and the HTML report with its tables ([`write()`]) when there is one.
 pub fn write_sweep(dir: &Path, t: &SweepTables, html: Option<&Report>) -> Result<(), ReportError> {
-    let mut md = results::markdown(t.results, t.header) + &results::drift_markdown(t.results);
+    let trends = results::trends(t.results);
+    let mut md = results::markdown(t.results, t.header)
+        + &results::trends_markdown(&trends)
+        + &results::drift_markdown(t.results);
+    write_file(
+        &dir.join(files::TRENDS_CSV),
+        results::trends_csv(&trends)?.as_bytes(),
+    )?;
+    let tj = serde_json::to_string_pretty(&trends).map_err(|e| ReportError::Json(e.to_string()))?;
+    write_file(&dir.join(files::TRENDS_JSON), tj.as_bytes())?;
     if let Some(d) = t.decomposition {
         md.push('\n');
         md.push_str(&results::decomposition_markdown(d, t.results));

@@ -83,6 +83,10 @@ pub struct Axes {
     /// Put the legend in the lower left corner instead of the upper left one (for data that
     /// falls from left to right).
     pub legend_lower: bool,
+    /// A y range symmetric about zero (components whose model value is zero).
+    pub y_symmetric: bool,
+    /// x positions marked by a dashed vertical line (e.g. stroke reversal).
+    pub x_marks: Vec<f64>,
 }
 
 /// A drawing failed (the SVG backend writes into a string, so this is a plotting bug).
@@ -182,11 +186,19 @@ fn superscript(e: i32) -> String {
         .collect()
 }
 
-/// Tick label of `v` in units of `10^e`.
+/// Font size of tick labels and legends in the SVG's own pixels. The report draws charts at
+/// most 1.2 times wider than the narrowest window it is laid out for (900 px), so that the
+/// text stays at 12 px or more on screen.
+pub const LABEL_PX: u32 = 15;
+
+/// Tick label of `v` in units of `10^e`: the round numbers plotters places, without trailing
+/// zeros (`2`, `2.5`, `-0.25`).
 fn tick(v: f64, e: i32) -> String {
     let x = v / 10f64.powi(e);
     let x = if x.abs() < 1e-9 { 0.0 } else { x };
-    format!("{x:.2}")
+    let t = format!("{x:.3}");
+    let t = t.trim_end_matches('0').trim_end_matches('.');
+    if t == "-0" { "0".into() } else { t.to_string() }
 }
 
 fn draw<DB: DrawingBackend>(
@@ -204,6 +216,12 @@ fn draw<DB: DrawingBackend>(
             .map(|p| p.1)
             .chain(l.band.iter().flat_map(|b| [b.1, b.2]))
     }));
+    let (y0, y1) = if axes.y_symmetric {
+        let m = y0.abs().max(y1.abs());
+        (-m, m)
+    } else {
+        (y0, y1)
+    };
     let (ex, ey) = (exponent(x0, x1), exponent(y0, y1));
     let x_label = if ex == 0 {
         axes.x_label.clone()
@@ -216,10 +234,10 @@ fn draw<DB: DrawingBackend>(
         format!("{} (×10{})", axes.y_label, superscript(ey))
     };
     let mut chart = ChartBuilder::on(area)
-        .caption(&axes.title, ("sans-serif", 15))
+        .caption(&axes.title, ("sans-serif", 18))
         .margin(8)
-        .x_label_area_size(38)
-        .y_label_area_size(52)
+        .x_label_area_size(46)
+        .y_label_area_size(66)
         .build_cartesian_2d(x0..x1, y0..y1)?;
     chart
         .configure_mesh()
@@ -230,9 +248,17 @@ fn draw<DB: DrawingBackend>(
         .x_label_formatter(&|v| tick(*v, ex))
         .y_label_formatter(&|v| tick(*v, ey))
         .light_line_style(RGBColor(235, 235, 235))
-        .label_style(("sans-serif", 11))
-        .axis_desc_style(("sans-serif", 12))
+        .label_style(("sans-serif", LABEL_PX))
+        .axis_desc_style(("sans-serif", LABEL_PX + 1))
         .draw()?;
+    for &x in &axes.x_marks {
+        chart.draw_series(DashedLineSeries::new(
+            [(x, y0), (x, y1)],
+            4,
+            4,
+            RGBColor(120, 120, 120).stroke_width(1),
+        ))?;
+    }
     if y0 < 0.0 && y1 > 0.0 {
         chart.draw_series(LineSeries::new(
             [(x0, 0.0), (x1, 0.0)],
@@ -299,7 +325,7 @@ fn draw<DB: DrawingBackend>(
             .configure_series_labels()
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(190, 190, 190))
-            .label_font(("sans-serif", 11))
+            .label_font(("sans-serif", LABEL_PX))
             .position(if axes.legend_lower {
                 SeriesLabelPosition::LowerLeft
             } else {
@@ -335,7 +361,10 @@ mod tests {
         assert!(!svg.contains("NaN") && !svg.contains("inf"));
         // Same input, same bytes.
         assert_eq!(svg, chart(&axes, &[l], (400, 300)).expect("chart"));
-        assert_eq!(tick(-7.8e-5, -5), "-7.80");
+        assert_eq!(tick(-7.8e-5, -5), "-7.8");
+        assert_eq!(tick(4.0, 0), "4");
+        assert_eq!(tick(0.25, 0), "0.25");
+        assert_eq!(tick(-1e-12, 0), "0");
         assert_eq!(exponent(-1e-4, 2e-5), -4);
         assert_eq!(range([].into_iter()), (-1.0, 1.0));
     }

@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 
 use crate::analysis::decomposition::Decomposition;
-use crate::analysis::{AXES, ConditionResult, corrections, time_base, tracking};
+use crate::analysis::{AXES, ConditionResult, corrections, time_base, tracking, trend};
 
 use super::ReportError;
 use super::plot::{self, Axes, Line};
@@ -153,6 +153,7 @@ pub fn maneuver_svg(
         x_range: None,
         legend: true,
         legend_lower: hi <= 0.0,
+        ..Axes::default()
     };
     let lines = [
         Line::new(
@@ -323,6 +324,140 @@ pub fn tracking_markdown(results: &[ConditionResult]) -> String {
             r.name,
             three(t.rms_per_angle_deg()),
             three(t.peak_per_angle_deg()),
+        );
+    }
+    s.push('\n');
+    s
+}
+
+/// One trend line: a maneuver's on-axis increment against the step, for one variant and one
+/// series (`measured`, `qs`: the QS model with the corrected rotational force, `target`).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct TrendRow {
+    /// Maneuver name.
+    pub maneuver: String,
+    /// Variant name.
+    pub variant: String,
+    /// The maneuver's axis (`Fx` … `Mz`).
+    pub axis: String,
+    /// `measured`, `qs` or `target`.
+    pub series: String,
+    /// The line's fit (seed units per unit step; the intercept in seed units).
+    #[serde(flatten)]
+    pub fit: trend::TrendFit,
+}
+
+/// A named series of a trend line: its value for one condition.
+type Series<'a> = (&'a str, &'a dyn Fn(&ConditionResult) -> f64);
+
+/// The trend lines of every maneuver and variant with at least two steps (`analysis::trend`);
+/// an excluded step is left out of the measured line.
+pub fn trends(results: &[ConditionResult]) -> Vec<TrendRow> {
+    let mut keys: Vec<(&str, &str, usize)> = Vec::new();
+    for r in results {
+        if let (Some(m), Some(ax)) = (r.maneuver.as_deref(), r.axis)
+            && !keys.contains(&(m, r.variant.as_str(), ax))
+        {
+            keys.push((m, r.variant.as_str(), ax));
+        }
+    }
+    let mut out = Vec::new();
+    for (m, v, ax) in keys {
+        let steps: Vec<&ConditionResult> = results
+            .iter()
+            .filter(|r| r.maneuver.as_deref() == Some(m) && r.variant == v)
+            .collect();
+        let series: [Series; 3] = [
+            ("measured", &|r| r.measured_star[ax]),
+            ("qs", &|r| r.predicted_star[ax]),
+            ("target", &|r| r.target),
+        ];
+        for (name, f) in series {
+            let pts: Vec<(f64, f64)> = steps.iter().map(|r| (r.fraction, f(r))).collect();
+            if let Some(fit) = trend::fit(&pts) {
+                out.push(TrendRow {
+                    maneuver: m.into(),
+                    variant: v.into(),
+                    axis: AXES[ax].into(),
+                    series: name.into(),
+                    fit,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// The trend lines as CSV (`trends.csv`).
+pub fn trends_csv(rows: &[TrendRow]) -> Result<String, ReportError> {
+    let header: Vec<String> = [
+        "maneuver",
+        "variant",
+        "axis",
+        "series",
+        "n",
+        "slope [seed / step]",
+        "slope_ci95 [seed / step]",
+        "intercept [seed]",
+        "intercept_ci95 [seed]",
+        "r2",
+    ]
+    .map(String::from)
+    .to_vec();
+    let opt = |v: Option<f64>| v.map(|v| format!("{v:e}")).unwrap_or_default();
+    csv_text(
+        &header,
+        rows.iter().map(|t| {
+            vec![
+                t.maneuver.clone(),
+                t.variant.clone(),
+                t.axis.clone(),
+                t.series.clone(),
+                t.fit.n.to_string(),
+                format!("{:e}", t.fit.slope),
+                opt(t.fit.slope_ci95),
+                format!("{:e}", t.fit.intercept),
+                opt(t.fit.intercept_ci95),
+                t.fit.r2.map(|v| format!("{v:.6}")).unwrap_or_default(),
+            ]
+        }),
+    )
+}
+
+/// `v ± ci` for a table.
+pub fn pm(v: f64, ci: Option<f64>) -> String {
+    match ci {
+        Some(c) => format!("{v:.3e} ± {c:.2e}"),
+        None => format!("{v:.3e}"),
+    }
+}
+
+/// The report's section on the trend lines.
+pub fn trends_markdown(rows: &[TrendRow]) -> String {
+    if rows.is_empty() {
+        return String::new();
+    }
+    let mut s = String::from(
+        "## Trend lines\n\n\
+         The on-axis increment against the step (fraction of the maneuver's maximum), least \
+         squares per maneuver, variant and series: slope and intercept with their 95 % \
+         intervals (Student's t, n − 2 degrees of freedom; none with two steps), R². Seed \
+         units; `trends.csv` holds the same.\n\n\
+         | maneuver | variant | axis | series | n | slope (per × max) | intercept | R² |\n\
+         |---|---|---|---|---:|---:|---:|---:|\n",
+    );
+    for t in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            t.maneuver,
+            t.variant,
+            t.axis,
+            t.series,
+            t.fit.n,
+            pm(t.fit.slope, t.fit.slope_ci95),
+            pm(t.fit.intercept, t.fit.intercept_ci95),
+            t.fit.r2.map_or("–".into(), |r| format!("{r:.4}"))
         );
     }
     s.push('\n');

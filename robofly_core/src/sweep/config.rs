@@ -167,7 +167,20 @@ pub struct SweepConfig {
     /// removed linearly in rig time between consecutive repeats. 0: no repeats, no drift
     /// correction. Default [`DEFAULT_DRIFT_BLOCK`].
     pub drift_block: usize,
+    /// The sensor's zero, taken as the lab does (s of robot time; 0: none): every baseline
+    /// segment (the global wingbeat before each drift block, and its repeat after the last)
+    /// starts with the wings held at rest in the park pose for `tare_s`; the mean of the
+    /// second half of the hold is a zero, recorded in the condition's record, and the zeros
+    /// before and after a condition, interpolated linearly in rig time, are subtracted from
+    /// its mean (`analysis::zero`). Default [`DEFAULT_TARE_S`].
+    pub tare_s: f64,
 }
+
+/// Default rest in the park pose at the start of each baseline segment (s): its second half
+/// (1 s, 1000 samples at 1 kHz) is the zero, after the mount's transient has died out.
+pub const DEFAULT_TARE_S: f64 = 2.0;
+/// Longest rest for the zero (s).
+pub const MAX_TARE_S: f64 = 600.0;
 
 /// Default maneuver conditions per drift block. A repeat of the baseline costs one condition
 /// per eight (+12.5 % rig time). A block then spans ≈ 5 min of rig time at 0.27 Hz, over which
@@ -202,6 +215,7 @@ impl Default for SweepConfig {
             flagged_windows: "exclude".into(),
             static_load: "model".into(),
             drift_block: DEFAULT_DRIFT_BLOCK,
+            tare_s: DEFAULT_TARE_S,
         }
     }
 }
@@ -228,6 +242,16 @@ pub struct Condition {
 }
 
 impl SweepConfig {
+    /// Rest in the park pose at the start of condition `c`'s segment (s): `tare_s` for a
+    /// baseline (the zero before its block), none for a maneuver condition.
+    pub fn rest_before(&self, c: &Condition) -> f64 {
+        if c.maneuver.is_none() {
+            self.tare_s
+        } else {
+            0.0
+        }
+    }
+
     /// Read and check a sweep file; errors name the file and the key.
     pub fn load(path: &Path) -> anyhow::Result<SweepConfig> {
         let text =
@@ -284,6 +308,15 @@ impl SweepConfig {
                 "drift_block = {} must be in 0..={MAX_DRIFT_BLOCK} (maneuver conditions between \
                  two repeats of the baseline; 0 = no repeats, no drift correction)",
                 self.drift_block
+            ));
+        }
+        if !(self.tare_s.is_finite()
+            && (self.tare_s == 0.0 || (0.2..=MAX_TARE_S).contains(&self.tare_s)))
+        {
+            return Err(format!(
+                "tare_s = {} must be 0 (no zero) or in [0.2, {MAX_TARE_S}] s (rest in the park \
+                 pose before each baseline; its second half is the sensor's zero)",
+                self.tare_s
             ));
         }
         for (i, m) in self.maneuvers.iter().enumerate() {
@@ -531,6 +564,9 @@ mod tests {
             ("wingbeats = 1000000000", "wingbeats"),
             ("blend_s = 1e12", "blend_s"),
             ("blend_out_s = 1e12", "blend_out_s"),
+            ("tare_s = 0.1", "tare_s"),
+            ("tare_s = -1", "tare_s"),
+            ("tare_s = nan", "tare_s"),
             ("robot_frequency_hz = 1e-9", "robot_frequency_hz"),
             ("fractions = [1e308]", "fractions[0]"),
             ("fractions = [0.5, nan]", "fractions[1]"),

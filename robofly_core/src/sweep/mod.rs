@@ -27,7 +27,7 @@ pub use recording::{Recording, RunNotes, report_recorded};
 pub use records::{ConditionRecord, complete_conditions, condition_records};
 pub use run::{ConditionDone, Execution, SweepRun, SweepSecurity};
 pub use windows::{
-    REPLAY_WORKERS_ENV, WindowPass, WindowStats, analyse, analyse_windows, window_pass,
+    REPLAY_WORKERS_ENV, WindowPass, WindowStats, ZeroStats, analyse, analyse_windows, window_pass,
     window_stats,
 };
 
@@ -123,6 +123,7 @@ mod tests {
                     name: n.to_string(),
                     segment_ns: (0, 1),
                     window_ns: (0, 1),
+                    zero_ns: None,
                     seed: None,
                     robot_frequency_hz: None,
                     samples: None,

@@ -249,7 +249,8 @@ impl SweepPlan {
             self.robot_frequency_hz,
             self.cfg.wingbeats,
             self.cfg.blend_out_s,
-        );
+        )
+        .after_rest(self.cfg.rest_before(c));
         controller::plan(
             &src,
             SafetyLimits::default(),

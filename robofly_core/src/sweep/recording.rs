@@ -16,7 +16,7 @@ use super::outcome::SweepOutcome;
 use super::plan::{Shard, SweepPlan};
 use super::records::complete_conditions;
 use super::run::Execution;
-use super::windows::{WindowPass, analyse_windows, static_model, window_pass};
+use super::windows::{WindowPass, ZeroStats, analyse_windows, static_model, window_pass};
 use super::{decompose, products};
 use crate::analysis::WindowSpan;
 
@@ -78,13 +78,14 @@ pub fn report_recorded(
         None => PoseRecord::default(),
     };
     let results = analyse_windows(plan, &recorded, &stats, &tracking, &poses)?;
+    let zeros: Vec<ZeroStats> = stats.iter().filter_map(|s| s.zero).collect();
     let header = run_header(
         plan,
         bag_dir,
         notes,
         &ex,
         n_samples,
-        &results,
+        (&results, &zeros),
         recorded.len(),
     );
     // The built-in rig's truth, by replay (see `decompose`).
@@ -202,7 +203,7 @@ fn run_header(
     notes: &RunNotes,
     ex: &Execution,
     n_samples: usize,
-    results: &[ConditionResult],
+    (results, zeros): (&[ConditionResult], &[ZeroStats]),
     complete: usize,
 ) -> Vec<String> {
     let mut header = vec![
@@ -247,6 +248,7 @@ fn run_header(
             ));
     }
     header.push(maneuver_sources(plan));
+    header.push(zero_header(plan, zeros));
     header.extend(corrections_header(plan, results));
     if let Some(sh) = notes.shard {
         header.push(format!(
@@ -321,6 +323,7 @@ pub(super) fn windows_from_schedule(
                     file_index,
                     window_ns: s.window_ns,
                     segment_ns: (s.start_ns, s.end_ns),
+                    zero_ns: s.zero_ns,
                 },
             ))
         })
@@ -372,6 +375,49 @@ pub(super) fn html_report(
         },
     };
     Ok(crate::report::build(&inputs)?)
+}
+
+/// The report's line on how the sensor's zero was taken (`zeros`: those the analysed
+/// windows' segments took).
+pub(super) fn zero_header(plan: &SweepPlan, zeros: &[ZeroStats]) -> String {
+    if zeros.is_empty() {
+        return if plan.cfg.tare_s > 0.0 {
+            "sensor zero: NONE in the recording (no analysed segment took one): totals hold the \
+             sensor's offset; the increments cancel it"
+                .into()
+        } else {
+            "sensor zero: none taken (tare_s = 0): totals hold the sensor's offset; the \
+             increments cancel it"
+                .into()
+        };
+    }
+    let usable = zeros.iter().filter(|z| z.usable).count();
+    let at: Vec<String> = zeros
+        .iter()
+        .map(|z| {
+            format!(
+                "{:.1} s{}",
+                z.mid_ns * 1e-9,
+                if z.usable { "" } else { " (not used)" }
+            )
+        })
+        .collect();
+    format!(
+        "sensor zero: at rest in the park pose before each block of conditions and after the \
+         last — the mean reading over the last {:.1} s of a {:.1} s rest at the start of each \
+         baseline segment ({} zero{}, {usable} used, at rig time {}), {}, interpolated linearly in rig time to the middle of each averaging \
+         window and subtracted (zero_* columns of results.csv)",
+        0.5 * plan.cfg.tare_s,
+        plan.cfg.tare_s,
+        zeros.len(),
+        if zeros.len() == 1 { "" } else { "s" },
+        at.join(", "),
+        if plan.cfg.static_load == "model" {
+            "the wings' static load at the park pose taken off"
+        } else {
+            "the wings' static load at the park pose in it (static_load = \"none\")"
+        }
+    )
 }
 
 /// Report header lines on what was taken out of the measurements.

@@ -29,6 +29,8 @@ pub struct ConditionRecord {
     pub segment_ns: (i64, i64),
     /// The averaging window (rig time, ns).
     pub window_ns: (i64, i64),
+    /// The sensor's zero at rest in the park pose (rig time, ns), if the segment took one.
+    pub zero_ns: Option<(i64, i64)>,
     /// The condition's simulator seed (`None`: not recorded).
     pub seed: Option<u64>,
     /// The robot frequency it ran at (Hz; `None`: not recorded).
@@ -62,6 +64,10 @@ impl ConditionRecord {
         put("end_ns", self.segment_ns.1.to_string());
         put("average_from_ns", self.window_ns.0.to_string());
         put("average_to_ns", self.window_ns.1.to_string());
+        if let Some((from, to)) = self.zero_ns {
+            put("zero_from_ns", from.to_string());
+            put("zero_to_ns", to.to_string());
+        }
         if let Some(seed) = self.seed {
             put("seed", seed.to_string());
         }
@@ -97,6 +103,7 @@ impl ConditionRecord {
                     parse("end_ns").unwrap_or(window_ns.1),
                 ),
                 window_ns,
+                zero_ns: parse("zero_from_ns").zip(parse("zero_to_ns")),
                 seed: entries.get("seed").and_then(|v| v.parse().ok()),
                 robot_frequency_hz: entries
                     .get("robot_frequency_hz")
@@ -163,6 +170,7 @@ pub fn complete_conditions(bag_dir: &Path) -> anyhow::Result<BTreeMap<usize, Win
                     file_index,
                     window_ns: r.window_ns,
                     segment_ns: r.segment_ns,
+                    zero_ns: r.zero_ns,
                 },
             )
         })
@@ -215,6 +223,7 @@ mod tests {
             name: "mz@0.50".into(),
             segment_ns: (1_000, 9_000),
             window_ns: (3_000, 8_000),
+            zero_ns: Some((1_500, 2_000)),
             seed: Some(42),
             robot_frequency_hz: Some(0.26),
             samples: Some(8001),

@@ -651,6 +651,7 @@ impl Conditions<'_> {
                 name: s.name.clone(),
                 segment_ns: (rep.start_ns, rep.end_ns),
                 window_ns: (s.window_ns.0 + shift, s.window_ns.1 + shift),
+                zero_ns: s.zero_ns.map(|(a, b)| (a + shift, b + shift)),
                 seed: Some(s.seed),
                 robot_frequency_hz: Some(plan.robot_frequency_hz),
                 samples: Some(rep.batch_samples),

@@ -23,6 +23,9 @@ pub struct Scheduled {
     pub end_ns: i64,
     /// Averaging window `[from, to)` (rig time, ns): the kept wingbeats.
     pub window_ns: (i64, i64),
+    /// The sensor's zero `[from, to)` (rig time, ns): the second half of the rest in the park
+    /// pose that opens a baseline segment ([`SweepConfig::tare_s`]); `None` without one.
+    pub zero_ns: Option<(i64, i64)>,
     /// Seed of the segment's random streams.
     pub seed: u64,
     /// Length of the segment (s of robot time).
@@ -90,19 +93,22 @@ pub fn schedule(
     let mut start_ns = FIRST_START_NS;
     let mut out = Vec::with_capacity(conditions.len());
     for (index, c) in conditions.iter().enumerate() {
-        let duration_s = cfg.blend_s + cfg.wingbeats as f64 * period_s + cfg.blend_out_s;
+        let rest_s = cfg.rest_before(c);
+        let duration_s = rest_s + cfg.blend_s + cfg.wingbeats as f64 * period_s + cfg.blend_out_s;
         let points = (duration_s * cfg.control_rate_hz).round() as i64 + 1;
         let end_ns = start_ns + (points - 1) * dt_ns;
         let window_ns = (
-            start_ns + ns(cfg.blend_s + cfg.discard as f64 * period_s),
-            start_ns + ns(cfg.blend_s + cfg.wingbeats as f64 * period_s),
+            start_ns + ns(rest_s + cfg.blend_s + cfg.discard as f64 * period_s),
+            start_ns + ns(rest_s + cfg.blend_s + cfg.wingbeats as f64 * period_s),
         );
+        let zero_ns = (rest_s > 0.0).then(|| (start_ns + ns(0.5 * rest_s), start_ns + ns(rest_s)));
         out.push(Scheduled {
             index,
             name: c.name.clone(),
             start_ns,
             end_ns,
             window_ns,
+            zero_ns,
             seed: mix_seed(cfg.seed, index as u64),
             duration_s,
         });

@@ -54,9 +54,16 @@ pub fn window_pass(
     let model = static_model(plan)?;
     let frame = SensorToStroke::from_geometry(&rig_model::RigGeometry::new(&plan.rig));
     let kept = plan.cfg.wingbeats.saturating_sub(plan.cfg.discard).max(1);
-    let spans: Vec<WindowSpan> = recorded.iter().map(|(_, rec)| *rec).collect();
     let n = recorded.len();
+    // The conditions' windows, then the zeros their segments took (`zero_of[j]`: the window
+    // whose segment took zero `n + j`).
+    let mut spans: Vec<WindowSpan> = recorded.iter().map(|(_, rec)| *rec).collect();
+    let zero_of: Vec<usize> = (0..n)
+        .filter(|&k| recorded[k].1.zero_ns.is_some())
+        .collect();
+    spans.extend(zero_of.iter().filter_map(|&k| zero_span(&recorded[k].1)));
     let mut stats: Vec<Option<WindowStats>> = vec![None; n];
+    let mut zeros: Vec<Option<ZeroStats>> = vec![None; n];
 
     let mut binned: Vec<Option<Result<crate::report::Binned, crate::report::TraceError>>> =
         Vec::new();
@@ -110,6 +117,11 @@ pub fn window_pass(
             model.is_some().then_some(joint_topic),
             &spans,
             |k, data| {
+                if let Some(&z) = k.checked_sub(n).and_then(|j| zero_of.get(j)) {
+                    let (i, rec) = &recorded[z];
+                    zeros[z] = zero_stats(plan, *i, rec, data, model.as_ref());
+                    return Ok(());
+                }
                 let (i, rec) = &recorded[k];
                 stats[k] = Some(window_stats(plan, *i, rec, data, model.as_ref())?);
                 if built_in_rig {
@@ -162,7 +174,11 @@ pub fn window_pass(
         anyhow::Ok((tracking?, streamed, replays?))
     })?;
     let n_samples = streamed.samples;
-    let stats: Vec<WindowStats> = stats.into_iter().flatten().collect();
+    let stats: Vec<WindowStats> = stats
+        .into_iter()
+        .zip(zeros)
+        .filter_map(|(s, zero)| s.map(|s| WindowStats { zero, ..s }))
+        .collect();
     let binned: Vec<_> = binned.into_iter().flatten().collect();
     anyhow::ensure!(
         stats.len() == n && binned.len() == n,
@@ -203,6 +219,72 @@ pub struct WindowStats {
     /// With `static_load = "model"`: the mean static load of the wings at the recorded joint
     /// angles over the window (sensor frame), before the tare pose's is taken off.
     pub static_at_joints: Option<[f64; 6]>,
+    /// The sensor's zero the condition's segment took before its wingbeats, if it took one.
+    #[serde(default)]
+    pub zero: Option<ZeroStats>,
+}
+
+/// A zero at rest in the park pose ([`analysis::zero`]): the mean reading over its samples.
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
+pub struct ZeroStats {
+    /// Mean reading with the static load at the recorded poses taken off (as for any window
+    /// with `static_load = "model"`), sensor frame (N, N·m); zero where not `usable`.
+    pub mean: [f64; 6],
+    /// Rig time halfway between its first and its last sample (ns).
+    pub mid_ns: f64,
+    /// Every sample present and none flagged: the zero can be used.
+    pub usable: bool,
+}
+
+/// The span of the zero the segment of `rec` took.
+fn zero_span(rec: &WindowSpan) -> Option<WindowSpan> {
+    rec.zero_ns.map(|z| WindowSpan {
+        window_ns: z,
+        zero_ns: None,
+        ..*rec
+    })
+}
+
+/// The [`ZeroStats`] of the zero in condition `i`'s segment (`rec.zero_ns`) from its data; a
+/// zero with missing or flagged samples is kept as unusable (and said so), never averaged.
+fn zero_stats(
+    plan: &SweepPlan,
+    i: usize,
+    rec: &WindowSpan,
+    data: analysis::stream::WindowData<'_>,
+    model: Option<&analysis::static_load::StaticModel>,
+) -> Option<ZeroStats> {
+    let span = zero_span(rec)?;
+    let name = &plan.conditions[i].name;
+    match window_stats(plan, i, &span, data, model) {
+        Ok(st) if st.window.defect().is_none() => {
+            let at = st.static_at_joints.unwrap_or([0.0; 6]);
+            Some(ZeroStats {
+                mean: std::array::from_fn(|a| st.window.mean[a] - at[a]),
+                mid_ns: st.mid_ns,
+                usable: true,
+            })
+        }
+        Ok(st) => {
+            tracing::warn!(
+                "condition `{name}`: the zero before it is not used: {}",
+                st.window.defect().unwrap_or_default()
+            );
+            Some(ZeroStats {
+                mean: [0.0; 6],
+                mid_ns: st.mid_ns,
+                usable: false,
+            })
+        }
+        Err(e) => {
+            tracing::warn!("condition `{name}`: the zero before it is not used: {e:#}");
+            Some(ZeroStats {
+                mean: [0.0; 6],
+                mid_ns: span.window_ns.0 as f64,
+                usable: false,
+            })
+        }
+    }
 }
 
 /// The [`WindowStats`] of condition `c` recorded as `rec` from its window's data.
@@ -241,6 +323,7 @@ pub fn window_stats(
         window,
         mid_ns,
         static_at_joints,
+        zero: None,
     })
 }
 
@@ -283,7 +366,8 @@ pub fn analyse(
                     .get(rec.file_index)
                     .map_or(&[][..], Vec::as_slice),
             };
-            window_stats(plan, *i, rec, data, model.as_ref())
+            let zero = zero_stats(plan, *i, rec, data, model.as_ref());
+            window_stats(plan, *i, rec, data, model.as_ref()).map(|s| WindowStats { zero, ..s })
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     analyse_windows(plan, complete, &stats, tracking, poses)
@@ -375,6 +459,8 @@ pub fn analyse_windows(
     if inputs.is_empty() || inputs[0].maneuver.is_some() {
         return Ok(Vec::new());
     }
+    // The sensor's zero: interpolated between the zeros before and after each condition.
+    let zeroed = apply_zeros(stats, &mut inputs, &mut corr);
     // Drift: linear in rig time between the baseline's repeats.
     let mut drifts = vec![analysis::drift::DriftCorrection::default(); inputs.len()];
     if plan.cfg.drift_block > 0 {
@@ -408,14 +494,16 @@ pub fn analyse_windows(
     };
     let base_static = frame.apply(&statics[0]);
     let base_defect = defects[0].clone();
-    for (((r, mut k), (s, d)), defect) in results
+    for ((((r, mut k), (s, d)), defect), z) in results
         .iter_mut()
         .zip(corr)
         .zip(statics.iter().zip(&drifts))
         .zip(defects)
+        .zip(&zeroed)
     {
         let st = frame.apply(s);
         k.static_robot = st.to_array();
+        k.zero_robot = frame.apply(z).to_array();
         k.static_star = to_star(st - base_static);
         let dr = frame.apply(&d.drift);
         k.drift_robot = dr.to_array();
@@ -446,4 +534,48 @@ pub fn analyse_windows(
         }
     }
     Ok(results)
+}
+
+/// The usable zeros of the analysed windows, in time order (s, sensor frame).
+fn zero_points(stats: &[WindowStats]) -> Vec<analysis::zero::ZeroPoint> {
+    let mut z: Vec<analysis::zero::ZeroPoint> = stats
+        .iter()
+        .filter_map(|s| s.zero)
+        .filter(|z| z.usable)
+        .map(|z| analysis::zero::ZeroPoint {
+            t_s: z.mid_ns * 1e-9,
+            mean: z.mean,
+        })
+        .collect();
+    z.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+    z
+}
+
+/// Subtract from each input's mean the sensor's zero at the middle of its window (interpolated
+/// between the zeros of `stats`, [`analysis::zero`]); the zero subtracted from each (sensor
+/// frame), and a note on a condition after the last zero.
+fn apply_zeros(
+    stats: &[WindowStats],
+    inputs: &mut [ConditionInput],
+    corr: &mut [analysis::corrections::Corrections],
+) -> Vec<[f64; 6]> {
+    let zeros = zero_points(stats);
+    let mut zeroed = vec![[0.0; 6]; inputs.len()];
+    for ((c, k), z) in inputs.iter_mut().zip(corr.iter_mut()).zip(&mut zeroed) {
+        let Some((value, open)) = analysis::zero::zero_at(&zeros, k.window_mid_s) else {
+            continue;
+        };
+        for (m, v) in c.window.mean.iter_mut().zip(&value) {
+            *m -= v;
+        }
+        *z = value;
+        if open && zeros.len() > 1 {
+            let open = "after the last zero: the zero held at the last one's";
+            k.note = Some(match k.note.take() {
+                Some(n) => format!("{n}; {open}"),
+                None => open.into(),
+            });
+        }
+    }
+    zeroed
 }
