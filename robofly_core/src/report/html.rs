@@ -274,7 +274,11 @@ fn global_page(s: &mut String, report: &Report) -> Result<(), ReportError> {
                  wing pitch rate η̇). The measurement holds the wings' inertia and added mass, which the quasi-steady \
                  model leaves out; they average out over the wingbeat. These are total loads, relative to the sensor's zero: taken at rest in \
                  the park pose before each block of conditions and after the last (the header says how; without it the totals \
-                 hold the sensor's offset, which only the increments of the maneuver pages cancel). {UNITS_NOTE}</figcaption></figure>",
+                 hold the sensor's offset, which only the increments of the maneuver pages cancel). Narrow spikes with a large spread \
+                 on the left–right antisymmetric components (F*y, M*x, M*z) where a servo joint turns slowly (the global \
+                 wingbeat's η: phase ≈ 0.30 and 0.80) are the servos' deadband (<code>deadband_us</code> of the rig): a pulse that \
+                 changes by less than it is ignored, so the joint stands still and then jumps, at a moment that differs between \
+                 the wings and from wingbeat to wingbeat (docs/report.md). {UNITS_NOTE}</figcaption></figure>",
                 with_table(plot::grid(&panels, GRID)?, &panels),
                 t.wingbeats
             );
