@@ -98,6 +98,23 @@ fn a_short_sweep_writes_the_html_report_and_robofly_report_reproduces_its_result
             let html = read(&run.join("report.html"));
             assert!(html.starts_with("<!DOCTYPE html>"));
             assert!(html.contains("<section class=\"page\" id=\"global\">"));
+            // The zeros at rest in the park pose: one per baseline (the global wingbeat and its
+            // two repeats), all used, and the header says so.
+            assert!(
+                html.contains("sensor zero: at rest in the park pose")
+                    && html.contains("(3 zeros, 3 used"),
+                "no zero line in the header"
+            );
+            // One trend line per maneuver × variant × series (measured, qs, target), two
+            // steps each: a line without an interval.
+            let (cols, trends) = csv_rows(&read(&run.join("trends.csv")));
+            assert_eq!(trends.len(), MANEUVERS.len() * variants.len() * 3);
+            let n_col = cols.iter().position(|c| c == "n").expect("n column");
+            let ci = cols
+                .iter()
+                .position(|c| c.starts_with("slope_ci95"))
+                .expect("ci column");
+            assert!(trends.iter().all(|r| r[n_col] == "2" && r[ci].is_empty()));
             // Global grid + per maneuver: (a) grid, (b), (c), off-axis, tracking.
             assert_eq!(
                 html.matches("<svg").count(),
