@@ -289,6 +289,9 @@ fn a_linear_sensor_drift_is_removed_between_baseline_repeats() {
                 wingbeats: 3,
                 discard: 1,
                 drift_block: 1,
+                // The baseline repeats alone: the zeros at rest would take the sensor's drift
+                // out before them (analysis::zero, its own tests).
+                tare_s: 0.0,
                 rig: "rig.toml".into(),
                 ..SweepConfig::default()
             };
