@@ -62,6 +62,9 @@ fn sweep(rig: RigConfig, out: &Path) -> SweepOutcome {
         // The baseline and the maneuver: no closing baseline repeat (drift is not this
         // test's subject).
         drift_block: 0,
+        // No rest for the zero before the baseline: the fault times below count from the
+        // segment's start through the blend.
+        tare_s: 0.0,
         ..SweepConfig::default()
     };
     let plan = SweepPlan::from_parts(cfg, rig, "tracking test".into()).expect("plan");
