@@ -45,6 +45,9 @@ fn sweep_over_ros2_on_the_ideal_rig_reproduces_the_quasi_steady_prediction() {
                 // One setpoint per rig step, as `rig_qs_of_quantised_motion` rebuilds the
                 // commands (the 100 Hz default's spline is tested in robofly_core::controller).
                 control_rate_hz: 1000.0,
+                // Without the zeros at rest: the comparison is with the rig's QS of the executed
+                // motion alone (with them the means differ by 1e-3 of the maneuver's value).
+                tare_s: 0.0,
                 ..SweepConfig::default()
             };
             let sweep_file = tmp.path().join("sweep.toml");
