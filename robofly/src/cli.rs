@@ -192,6 +192,11 @@ pub struct ReportArgs {
     /// the sweep's attachments; it replaces the recorded one.
     #[arg(long, value_name = "SWEEP.toml")]
     pub sweep: Option<PathBuf>,
+    /// Analyse a run folder's recording with another rig model (a rig TOML) instead of the
+    /// `rig.toml` that ran, on purpose: the report header says so. Without it a run folder
+    /// whose `sweep.toml` or `rig.toml` differs from the files that ran is refused.
+    #[arg(long, value_name = "RIG.toml", conflicts_with = "sweep")]
+    pub reanalyse_with: Option<PathBuf>,
 }
 
 /// `robofly record`.
@@ -325,7 +330,8 @@ pub enum BagCommand {
 pub struct BagInfoArgs {
     /// The bag folder (or one .mcap file).
     pub bag: PathBuf,
-    /// Exit with an error if the bag is not complete.
+    /// Read every chunk, verify every checksum (chunks, data and summary sections, magic), and
+    /// exit with an error naming the file and the checksum if the bag is damaged or incomplete.
     #[arg(long)]
     pub check: bool,
 }

@@ -10,11 +10,26 @@ use robofly_io::record;
 pub fn run(args: &BagArgs) -> anyhow::Result<()> {
     match &args.command {
         BagCommand::Info(a) => {
-            let status = record::inspect_bag(&a.bag)
-                .with_context(|| format!("reading {}", a.bag.display()))?;
+            // `--check` reads every chunk and verifies every checksum; without it the
+            // summaries are enough.
+            let status = if a.check {
+                record::verify_bag(&a.bag)
+            } else {
+                record::inspect_bag(&a.bag)
+            }
+            .with_context(|| format!("reading {}", a.bag.display()))?;
             print!("{status}");
             if a.check && !status.is_complete() {
-                anyhow::bail!("{} is not complete", a.bag.display());
+                let damage: Vec<String> = status.files.iter().flat_map(|f| f.damage()).collect();
+                if damage.is_empty() {
+                    anyhow::bail!("{} is not complete", a.bag.display());
+                }
+                anyhow::bail!(
+                    "{} is damaged: {}; `robofly bag repair {}` drops the damaged part",
+                    a.bag.display(),
+                    damage.join("; "),
+                    a.bag.display()
+                );
             }
             Ok(())
         }

@@ -59,9 +59,27 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
             bag_dir.display()
         )
     })?;
+    anyhow::ensure!(
+        args.reanalyse_with.is_none() || run_folder,
+        "--reanalyse-with needs a sweep run folder; {} has no {}",
+        dir.display(),
+        files::SWEEP
+    );
     let plan = match (&args.sweep, run_folder) {
         (Some(f), _) => SweepPlan::load(f)?,
-        (None, true) => SweepPlan::load_run_dir(dir)?,
+        (None, true) => {
+            // The folder's files must be those that ran; the rig may be replaced on purpose.
+            let allowed: &[&str] = if args.reanalyse_with.is_some() {
+                &[files::RIG]
+            } else {
+                &[]
+            };
+            robofly_core::sweep::seal::check(dir, allowed)?;
+            match &args.reanalyse_with {
+                Some(rig) => plan_with_rig(dir, rig)?,
+                None => SweepPlan::load_run_dir(dir)?,
+            }
+        }
         (None, false) => plan_from_attachments(&reader, &bag_dir, &out)?,
     };
     let records = robofly_core::sweep::complete_conditions(&bag_dir)?;
@@ -106,6 +124,23 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
         out.join(robofly_core::report::files::HTML).display()
     )?;
     Ok(())
+}
+
+/// The plan of the run folder `dir`'s definition with the rig model of `rig_file` instead of
+/// its `rig.toml`; the plan's source (the report header) names both.
+fn plan_with_rig(dir: &Path, rig_file: &Path) -> anyhow::Result<SweepPlan> {
+    let sweep = dir.join(files::SWEEP);
+    let cfg = robofly_core::sweep::config::SweepConfig::load(&sweep)?;
+    let text = std::fs::read_to_string(rig_file)
+        .with_context(|| format!("reading {} (--reanalyse-with)", rig_file.display()))?;
+    let rig = sim_rig::config::RigConfig::from_toml_str(&text, &rig_file.display().to_string())?;
+    let source = format!(
+        "{}, RE-ANALYSED with the rig model {} (SHA-256 {}) instead of the rig.toml that ran",
+        sweep.display(),
+        rig_file.display(),
+        &robofly_core::sweep::products::file_sha256(rig_file)?[..16]
+    );
+    SweepPlan::from_parts(cfg, rig, source)
 }
 
 /// The plan of a sweep's bag from its attachments, written into `out` as `sweep.toml` and

@@ -19,6 +19,7 @@ mod plan;
 mod recording;
 mod records;
 mod run;
+pub mod seal;
 mod windows;
 
 pub use outcome::SweepOutcome;
@@ -160,5 +161,37 @@ mod tests {
             format!("{e}").contains("condition/002") && format!("{e}").contains("drift_block"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_run_folder_edited_after_its_run_is_refused_by_name() {
+        let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/sweeps/seed.toml");
+        let tmp = tempfile::tempdir().expect("tempdir");
+        let dir = tmp.path().join("run");
+        drop(SweepRun::create(SweepPlan::load(&src).expect("seed.toml"), &dir).expect("run"));
+        assert_eq!(seal::differences(&dir).expect("sealed"), Vec::new());
+        // One more wingbeat in the folder's definition, after the run.
+        let sweep = dir.join(files::SWEEP);
+        let text = std::fs::read_to_string(&sweep).expect("sweep.toml");
+        let edited = text.replacen("wingbeats = ", "wingbeats = 1", 1);
+        assert_ne!(edited, text);
+        std::fs::write(&sweep, &edited).expect("edit");
+        let diff = seal::differences(&dir).expect("sealed");
+        assert_eq!(diff.len(), 1);
+        assert_eq!(diff[0].file, files::SWEEP);
+        let err = format!("{:#}", SweepRun::resume(&dir).err().expect("refused"));
+        assert!(
+            err.contains("sweep.toml is not the file that ran") && err.contains("--reanalyse-with"),
+            "{err}"
+        );
+        // The rig too; with the rig allowed (a re-analysis), only the definition is refused.
+        std::fs::write(&sweep, &text).expect("restore");
+        let rig = dir.join(files::RIG);
+        let mut rig_text = std::fs::read_to_string(&rig).expect("rig.toml");
+        rig_text.push_str("\n# edited\n");
+        std::fs::write(&rig, rig_text).expect("edit");
+        let err = format!("{:#}", seal::check(&dir, &[]).expect_err("refused"));
+        assert!(err.contains("rig.toml is not the file that ran"), "{err}");
+        seal::check(&dir, &[files::RIG]).expect("the rig may be replaced on purpose");
     }
 }

@@ -184,6 +184,10 @@ pub(super) fn open_for_resume(
     if report.changed() {
         progress!("{report}");
     }
+    // The folder's definition and rig must be those that ran (the bag readable now).
+    if let Some(run_dir) = bag_dir.parent() {
+        super::seal::check(run_dir, &[])?;
+    }
     let records = condition_records(bag_dir)?;
     for (i, (_, r)) in &records {
         if let Some(f) = r.robot_frequency_hz

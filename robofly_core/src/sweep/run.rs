@@ -120,6 +120,7 @@ impl SweepRun {
         controller::stream::add_recorded_topics(&mut bag, &robofly_io::topics::Topics::default())?;
         let sweep_toml = std::fs::read_to_string(out_dir.join(files::SWEEP))?;
         bag.write_run_info(&plan.rig.to_toml_string()?, Some(&sweep_toml))?;
+        super::seal::write(out_dir, &mut bag)?;
         Ok(Self::open(plan, out_dir, bag, Vec::new(), None))
     }
 
@@ -218,6 +219,15 @@ impl SweepRun {
                     first.join(name).display()
                 );
             }
+            let status = robofly_io::record::verify_bag(&dir.join(files::BAG))?;
+            let damage: Vec<String> = status.files.iter().flat_map(|f| f.damage()).collect();
+            anyhow::ensure!(
+                damage.is_empty(),
+                "{}; `robofly sweep --resume {}` repairs that shard and runs the conditions the \
+                 damaged part held again",
+                damage.join("; "),
+                dir.display()
+            );
             for i in complete_conditions(&dir.join(files::BAG))?.into_keys() {
                 if let Some(other) = owner.insert(i, dir.clone()) {
                     anyhow::bail!(
@@ -446,14 +456,16 @@ impl SweepRun {
         let precomputed = if self.shard_dirs.is_empty() {
             None
         } else {
-            let p = products::Precomputed::read_all(&self.shard_dirs)?;
-            if p.is_none() {
-                progress!(
-                    "merge: not every shard has window products of its bag ({}); analysing the recording",
-                    products::FILE
-                );
+            match products::Precomputed::read_all(&self.shard_dirs)? {
+                Ok(p) => Some(p),
+                Err(why) => {
+                    progress!(
+                        "merge: the window products do not fit their bag ({why}); analysing the \
+                         recording"
+                    );
+                    None
+                }
             }
-            p
         };
         let notes = RunNotes {
             built_in_rig: !self.external_rig,
