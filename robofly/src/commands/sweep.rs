@@ -36,13 +36,30 @@ pub enum SweepFailure {
         /// Run folder.
         dir: String,
     },
+    /// A signal stopped a `--jobs` run.
+    #[error(
+        "interrupted by signal {signal}: {done} of {total} conditions complete in the shards in {shards}; continue each with `robofly sweep --resume {shards}/K-of-{n}`, then combine them with `robofly merge --out DIR {shards}/*-of-{n}`"
+    )]
+    JobsInterrupted {
+        /// Signal number.
+        signal: i32,
+        /// Complete conditions.
+        done: usize,
+        /// All conditions.
+        total: usize,
+        /// The shards' folder.
+        shards: String,
+        /// Number of shards.
+        n: usize,
+    },
 }
 
 impl SweepFailure {
     /// The process exit code (128 + signal number).
     pub fn exit_code(&self) -> u8 {
         match self {
-            SweepFailure::Interrupted { signal, .. } => (128 + signal).clamp(1, 255) as u8,
+            SweepFailure::Interrupted { signal, .. }
+            | SweepFailure::JobsInterrupted { signal, .. } => (128 + signal).clamp(1, 255) as u8,
         }
     }
 }
@@ -268,6 +285,53 @@ fn default_out(plan: &SweepPlan) -> PathBuf {
     ))
 }
 
+/// Make the shard process `child` die with this one: the kernel sends it SIGTERM (it parks
+/// its rig and finishes its bag) when this process ends, even by SIGKILL. The namespace
+/// wrapper `exec`s into the shard, so the setting reaches it.
+fn die_with_parent(child: &mut std::process::Command) {
+    use std::os::unix::process::CommandExt as _;
+    let parent = std::process::id() as libc::pid_t;
+    // SAFETY: the closure runs in the forked child before exec and calls only prctl(2),
+    // getppid(2) and raise(3), which are async-signal-safe; it allocates nothing.
+    unsafe {
+        child.pre_exec(move || {
+            if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            // The parent died before the prctl: nobody would send the signal.
+            if libc::getppid() != parent {
+                libc::raise(libc::SIGTERM);
+            }
+            Ok(())
+        });
+    }
+}
+
+/// What a signal that stopped a `--jobs` run maps to: the conditions complete in the shards,
+/// and 130 (SIGINT) or 143 (SIGTERM).
+fn interrupted(
+    children: &[Job],
+    sigint: bool,
+    plan: &SweepPlan,
+    shards_dir: &std::path::Path,
+) -> SweepFailure {
+    let done = children
+        .iter()
+        .filter_map(|c| {
+            robofly_core::sweep::complete_conditions(&c.dir.join(robofly_core::sweep::files::BAG))
+                .ok()
+        })
+        .map(|m| m.len())
+        .sum();
+    SweepFailure::JobsInterrupted {
+        signal: if sigint { libc::SIGINT } else { libc::SIGTERM },
+        done,
+        total: plan.conditions.len(),
+        shards: shards_dir.display().to_string(),
+        n: children.len(),
+    }
+}
+
 /// One shard process of `robofly sweep --jobs`.
 struct Job {
     /// Shard index, 1 ..= N.
@@ -304,9 +368,12 @@ fn run_jobs(args: &SweepArgs, plan: SweepPlan, kind: TransportKind) -> anyhow::R
         .map_err(|e| anyhow::anyhow!("creating {}: {e}", shards_dir.display()))?;
     let exe = std::env::current_exe()?;
     let stop = Arc::new(AtomicBool::new(false));
+    // Which signal stopped the run (the exit code is 128 + its number, as without --jobs).
+    let sigint = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(sig, stop.clone())?;
     }
+    signal_hook::flag::register(signal_hook::consts::SIGINT, sigint.clone())?;
     if !args.quiet {
         progress!(
             "sweep `{}`: {} conditions in {n} parallel shards → {}",
@@ -350,6 +417,7 @@ fn run_jobs(args: &SweepArgs, plan: SweepPlan, kind: TransportKind) -> anyhow::R
                 format!("robofly-{}-{k}", std::process::id()),
             );
         }
+        die_with_parent(&mut child);
         let child = child
             .spawn()
             .map_err(|e| anyhow::anyhow!("starting shard {k}/{n}: {e}"))?;
@@ -382,6 +450,15 @@ fn run_jobs(args: &SweepArgs, plan: SweepPlan, kind: TransportKind) -> anyhow::R
             }
         }
         std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    if stop.load(Ordering::Relaxed) {
+        return Err(interrupted(
+            &children,
+            sigint.load(Ordering::Relaxed),
+            &plan,
+            &shards_dir,
+        )
+        .into());
     }
     let failed: Vec<String> = children
         .iter()
