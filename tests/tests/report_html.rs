@@ -54,6 +54,7 @@ fn report(dir: &Path, out: &Path) {
         dir: dir.to_path_buf(),
         out: Some(out.to_path_buf()),
         sweep: None,
+        reanalyse_with: None,
     }))
     .unwrap_or_else(|e| panic!("robofly report {}: {e:#}", dir.display()));
 }

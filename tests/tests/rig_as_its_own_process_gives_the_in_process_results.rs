@@ -398,6 +398,7 @@ fn a_bag_recorded_beside_the_sweep_is_reported_from_the_schedule() {
         dir: bag.clone(),
         out: Some(out.clone()),
         sweep: None,
+        reanalyse_with: None,
     })
     .expect_err("no definition");
     assert!(format!("{e:#}").contains("--sweep"), "{e:#}");
@@ -405,6 +406,7 @@ fn a_bag_recorded_beside_the_sweep_is_reported_from_the_schedule() {
         dir: bag,
         out: Some(out.clone()),
         sweep: Some(sweep),
+        reanalyse_with: None,
     })
     .expect("report from the schedule");
     assert_eq!(results(&out), results(&ext));
