@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context as _;
 
 use crate::cli::RecordArgs;
-use robofly_io::record::BagWriter;
+use robofly_io::record::{BagWriter, RecordError, decoded};
 use robofly_io::ros_args::RosArgs;
 use robofly_io::topics::{self, Topics};
 use robofly_io::transport::ros2::{NetworkConfig, Ros2Transport};
@@ -72,17 +72,17 @@ impl<M: RosMessage> Channel<M> {
         })
     }
 
-    /// Write what has arrived; the messages for a closer look.
+    /// Write what has arrived; the messages for a closer look (and for more to write).
     fn drain(
         &mut self,
         bag: &mut BagWriter,
         stamp: impl Fn(&M) -> i64,
-        mut each: impl FnMut(&M),
+        mut each: impl FnMut(&mut BagWriter, &M) -> Result<u64, RecordError>,
     ) -> anyhow::Result<usize> {
         let mut n = 0;
         while let Some(m) = self.sub.try_recv()? {
             bag.write(&self.topic, stamp(&m).max(0) as u64, &m)?;
-            each(&m);
+            each(bag, &m)?;
             n += 1;
         }
         Ok(n)
@@ -103,6 +103,7 @@ pub fn run(args: &RecordArgs) -> anyhow::Result<()> {
     let mut t = Ros2Transport::create_node(&names.namespace, node, net)?;
     let mut bag = BagWriter::create(&args.out)
         .with_context(|| format!("creating the bag {}", args.out.display()))?;
+    decoded::add_decoded_topics(&mut bag, &names)?;
     let mut batches = Channel::<WrenchBatch>::open(
         &mut t,
         &mut bag,
@@ -173,10 +174,18 @@ pub fn run(args: &RecordArgs) -> anyhow::Result<()> {
     let mut fault: Option<Fault> = None;
     let mut last_level: Option<u8> = None;
     while !stop.load(Ordering::Relaxed) {
-        let mut n = batches.drain(&mut bag, |m| m.header.stamp.as_nanos(), |_| {})?;
-        n += joints.drain(&mut bag, |m| m.header.stamp.as_nanos(), |_| {})?;
-        n += setpoints.drain(&mut bag, |m| m.header.stamp.as_nanos(), |_| {})?;
-        n += actuators.drain(&mut bag, |m| m.header.stamp.as_nanos(), |_| {})?;
+        let mut n = batches.drain(
+            &mut bag,
+            |m| m.header.stamp.as_nanos(),
+            |bag, m| decoded::write_wrenches(bag, &names.wrench, m),
+        )?;
+        n += joints.drain(
+            &mut bag,
+            |m| m.header.stamp.as_nanos(),
+            |bag, m| decoded::write_joint_states(bag, &names.joint_states, m),
+        )?;
+        n += setpoints.drain(&mut bag, |m| m.header.stamp.as_nanos(), |_, _| Ok(0))?;
+        n += actuators.drain(&mut bag, |m| m.header.stamp.as_nanos(), |_, _| Ok(0))?;
         n += tf_static.drain(
             &mut bag,
             |m| {
@@ -184,24 +193,26 @@ pub fn run(args: &RecordArgs) -> anyhow::Result<()> {
                     .first()
                     .map_or(0, |t| t.header.stamp.as_nanos())
             },
-            |_| {},
+            |_, _| Ok(0),
         )?;
         n += diagnostics.drain(
             &mut bag,
             |m| m.header.stamp.as_nanos(),
-            |d| {
+            |_, d| {
                 if let Some(s) = d.status.iter().find(|s| s.name == names.status_name) {
                     last_level = Some(s.level);
                 }
                 if fault.is_none() {
                     fault = fault_in(d, &names.status_name);
                 }
+                Ok(0)
             },
         )?;
         if n == 0 {
             // Nothing arrived: wait for the next batch (the most frequent reliable topic).
             if let Some(m) = batches.sub.recv_timeout(Duration::from_millis(2))? {
                 bag.write(&batches.topic, m.header.stamp.as_nanos().max(0) as u64, &m)?;
+                decoded::write_wrenches(&mut bag, &names.wrench, &m)?;
             }
         }
     }

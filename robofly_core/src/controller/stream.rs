@@ -2,7 +2,7 @@
 //! recording of what the rig publishes (and of nothing else).
 
 use super::{MotorMap, PlannedPoint};
-use robofly_io::record::{BagWriter, RecordError};
+use robofly_io::record::{BagWriter, RecordError, decoded};
 use robofly_io::topics;
 use robofly_io::transport::{
     Publisher, ServiceClient, Subscriber, Transport, TransportError, WriterId,
@@ -224,11 +224,14 @@ fn unix_ns() -> i64 {
         .map_or(0, |d| d.as_nanos() as i64)
 }
 
-/// Topics the controller records, with their QoS: the setpoints it sent, and the rig's
-/// batched wrench, joint states and diagnostics. Not recorded: the per-sample best-effort
-/// `/robofly/wrench` (for viewers; it may drop samples, every sample is in the batches) and
-/// `/clock` (players regenerate it).
+/// Topics the controller records, with their QoS: the setpoints it sent, the rig's batched
+/// wrench, joint states and diagnostics, and beside the batches every sample again as a
+/// standard message (`wrench`: `WrenchStamped` in N and N·m, `joint_states`: `JointState` in
+/// rad), decoded from the batches ([`robofly_io::record::decoded`]), not received from the
+/// rig's per-sample topics (which a viewer may miss samples of). Not recorded: `/clock`
+/// (players regenerate it).
 pub fn add_recorded_topics(bag: &mut BagWriter, names: &topics::Topics) -> Result<(), RecordError> {
+    decoded::add_decoded_topics(bag, names)?;
     bag.add_topic::<JointTrajectory>(
         &names.joint_setpoints,
         &topics::setpoint_qos().rosbag2_yaml(),
@@ -590,6 +593,7 @@ impl<T: Transport> Controller<T> {
                 }
                 report.batch_samples += n as u64;
                 bag.write(&self.cfg.topics.wrench_batch, nonneg(t0), &b)?;
+                decoded::write_wrenches(bag, &self.cfg.topics.wrench, &b)?;
             }
             item = self.io.batches.try_recv_from()?;
         }
@@ -604,6 +608,7 @@ impl<T: Transport> Controller<T> {
             }
             report.joint_states += n as u64;
             bag.write(&self.cfg.topics.joint_state_batch, nonneg(t), &m)?;
+            decoded::write_joint_states(bag, &self.cfg.topics.joint_states, &m)?;
         }
         while let Some((m, w)) = self.io.diagnostics.try_recv_from()? {
             // `/diagnostics` is shared by every node of the graph: other writers there are

@@ -120,6 +120,7 @@ impl SweepRun {
         controller::stream::add_recorded_topics(&mut bag, &robofly_io::topics::Topics::default())?;
         let sweep_toml = std::fs::read_to_string(out_dir.join(files::SWEEP))?;
         bag.write_run_info(&plan.rig.to_toml_string()?, Some(&sweep_toml))?;
+        record_static_frames(&mut bag, &plan)?;
         Ok(Self::open(plan, out_dir, bag, Vec::new(), None))
     }
 
@@ -130,6 +131,7 @@ impl SweepRun {
         let bag_dir = out_dir.join(files::BAG);
         let (mut bag, done_before) = open_for_resume(&bag_dir, &plan)?;
         controller::stream::add_recorded_topics(&mut bag, &robofly_io::topics::Topics::default())?;
+        record_static_frames(&mut bag, &plan)?;
         let done_before: Vec<usize> = done_before
             .into_iter()
             .filter(|&i| i < plan.conditions.len())
@@ -527,6 +529,30 @@ pub(super) fn unix_s() -> u64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs())
+}
+
+/// The rig's static frames, as its `/tf_static` publishes them: the transforms of
+/// [`robofly_io::frames::Frames::static_transforms`] for the plan's rig (stamp 0, as tf2 takes
+/// static transforms at any time), recorded once per bag (not again on resume) at the first
+/// segment's start, so that a viewer of the bag has the sensor and wing-joint frames.
+fn record_static_frames(bag: &mut BagWriter, plan: &SweepPlan) -> anyhow::Result<()> {
+    use robofly_io::topics;
+    bag.add_topic::<robofly_io::wire::TFMessage>(
+        topics::TF_STATIC,
+        &topics::tf_static_qos().rosbag2_yaml(),
+    )?;
+    if bag.count(topics::TF_STATIC) == 0 {
+        let tf = robofly_io::frames::Frames::new(robofly_io::names::NAMESPACE).static_transforms(
+            &rig_model::RigGeometry::new(&plan.rig),
+            robofly_io::wire::Time::default(),
+        );
+        bag.write(
+            topics::TF_STATIC,
+            super::schedule::FIRST_START_NS as u64,
+            &tf,
+        )?;
+    }
+    Ok(())
 }
 
 /// The node configuration of a sweep's built-in (lock-step) rig, which accepts setpoints from

@@ -244,7 +244,7 @@ fn append_adds_a_file_and_reads_back_in_order() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("run");
     let mut w = BagWriter::create_with(&dir, small_chunks()).unwrap();
-    w.add_topic::<WrenchStamped>(TOPIC, "qos: x").unwrap();
+    w.add_topic::<WrenchStamped>(TOPIC, "- depth: 7\n").unwrap();
     for i in 0..30 {
         w.write(TOPIC, 500 + i, &msg(i)).unwrap();
     }
@@ -257,7 +257,7 @@ fn append_adds_a_file_and_reads_back_in_order() {
     assert_eq!(w.count(TOPIC), 30);
     // The topic is declared again in the new file; adding it again is a no-op, another type
     // is refused.
-    w.add_topic::<WrenchStamped>(TOPIC, "qos: x").unwrap();
+    w.add_topic::<WrenchStamped>(TOPIC, "- depth: 7\n").unwrap();
     assert!(matches!(
         w.add_topic::<WrenchBatch>(TOPIC, ""),
         Err(RecordError::TypeConflict { .. })
@@ -294,8 +294,9 @@ fn append_adds_a_file_and_reads_back_in_order() {
         Some(50)
     );
     assert_eq!(
-        i["topics_with_message_count"][0]["topic_metadata"]["offered_qos_profiles"].as_str(),
-        Some("qos: x")
+        i["topics_with_message_count"][0]["topic_metadata"]["offered_qos_profiles"][0]["depth"]
+            .as_u64(),
+        Some(7)
     );
     let r = BagReader::open(&dir).unwrap();
     let names: Vec<(usize, String)> = r

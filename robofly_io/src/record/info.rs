@@ -9,8 +9,11 @@ use std::path::{Path, PathBuf};
 /// Name of the rosbag2 description file inside a bag folder.
 pub const METADATA_FILE: &str = "metadata.yaml";
 
-/// The rosbag2 metadata version written (rosbags 0.11 rejects 10).
-const VERSION: u32 = 9;
+/// The rosbag2 metadata version written: ROS 2 Jazzy's (rosbag2 0.26; rosbags 0.11 rejects
+/// 10). Its rules (rosbag2_storage `yaml.hpp`): `offered_qos_profiles` a YAML sequence of QoS
+/// maps with policy names (`keep_last`, `reliable`, …), `type_description_hash` (v ≥ 7),
+/// `custom_data` (v ≥ 6), `ros_distro` (v ≥ 8).
+pub const VERSION: u32 = 9;
 
 /// Key of `custom_data` holding the writer's state (`recording`, `finished`, `repaired`).
 pub const STATE_KEY: &str = "robofly.state";
@@ -24,6 +27,9 @@ pub struct TopicStats {
     pub type_name: String,
     /// rosbag2 `offered_qos_profiles` text (the channel's metadata; may be empty).
     pub qos_yaml: String,
+    /// RIHS01 type hash (the channel's `topic_type_hash`); empty: derived from the type's
+    /// definition if this crate knows the type ([`type_hash_of`]).
+    pub type_hash: String,
     /// Messages on the topic.
     pub count: u64,
 }
@@ -110,7 +116,7 @@ struct TopicMetadata {
     name: String,
     r#type: String,
     serialization_format: String,
-    offered_qos_profiles: String,
+    offered_qos_profiles: serde_yaml_ng::Value,
     type_description_hash: String,
 }
 #[derive(Serialize)]
@@ -139,17 +145,25 @@ pub fn render(files: &[FileStats], state: &str) -> Result<String, RecordError> {
             message_count: files.iter().map(|f| f.messages).sum(),
             topics_with_message_count: topics
                 .into_iter()
-                .map(|t| TopicWithCount {
-                    topic_metadata: TopicMetadata {
-                        name: t.name,
-                        r#type: t.type_name,
-                        serialization_format: "cdr".into(),
-                        offered_qos_profiles: t.qos_yaml,
-                        type_description_hash: String::new(),
-                    },
-                    message_count: t.count,
+                .map(|t| -> Result<_, RecordError> {
+                    let qos = qos_sequence(&t.name, &t.qos_yaml)?;
+                    let hash = if t.type_hash.is_empty() {
+                        type_hash_of(&t.type_name)
+                    } else {
+                        t.type_hash
+                    };
+                    Ok(TopicWithCount {
+                        topic_metadata: TopicMetadata {
+                            name: t.name,
+                            r#type: t.type_name,
+                            serialization_format: "cdr".into(),
+                            offered_qos_profiles: qos,
+                            type_description_hash: hash,
+                        },
+                        message_count: t.count,
+                    })
                 })
-                .collect(),
+                .collect::<Result<_, _>>()?,
             compression_format: String::new(),
             compression_mode: String::new(),
             relative_file_paths: files.iter().map(|f| f.name.clone()).collect(),
@@ -171,6 +185,33 @@ pub fn render(files: &[FileStats], state: &str) -> Result<String, RecordError> {
         },
     };
     Ok(serde_yaml_ng::to_string(&info)?)
+}
+
+/// A channel's `offered_qos_profiles` text as the YAML sequence metadata.yaml version 9
+/// holds (empty text: an empty sequence). A text that is not a sequence of maps is refused
+/// naming the topic.
+fn qos_sequence(topic: &str, text: &str) -> Result<serde_yaml_ng::Value, RecordError> {
+    if text.trim().is_empty() {
+        return Ok(serde_yaml_ng::Value::Sequence(Vec::new()));
+    }
+    let bad = |reason: String| RecordError::BadQos {
+        topic: topic.into(),
+        reason,
+    };
+    let v: serde_yaml_ng::Value = serde_yaml_ng::from_str(text).map_err(|e| bad(e.to_string()))?;
+    match &v {
+        serde_yaml_ng::Value::Sequence(s) if s.iter().all(serde_yaml_ng::Value::is_mapping) => {
+            Ok(v)
+        }
+        _ => Err(bad("not a YAML sequence of QoS maps".into())),
+    }
+}
+
+/// The RIHS01 hash of a type this crate defines (`pkg/msg/Name`), empty for another.
+pub fn type_hash_of(type_name: &str) -> String {
+    crate::wire::schema_text_for(&type_name.replacen("/msg/", "/", 1))
+        .and_then(|schema| crate::wire::type_hash::rihs01(type_name, &schema).ok())
+        .unwrap_or_default()
 }
 
 /// Write `metadata.yaml` into `dir` atomically: a temporary file in the same folder, renamed
@@ -313,6 +354,7 @@ mod tests {
             name: n.into(),
             type_name: "std_msgs/msg/Empty".into(),
             qos_yaml: String::new(),
+            type_hash: String::new(),
             count: c,
         };
         let files = vec![

@@ -32,7 +32,23 @@ impl ChannelDef {
             .get("offered_qos_profiles")
             .map_or("", String::as_str)
     }
+    /// The channel's RIHS01 type hash: its `topic_type_hash` metadata (as rosbag2 writes it),
+    /// else computed from a `ros2msg` schema; empty if neither is there.
+    pub fn type_hash(&self) -> String {
+        match self.metadata.get(TOPIC_TYPE_HASH) {
+            Some(h) if !h.is_empty() => h.clone(),
+            _ if self.schema_encoding == "ros2msg" => crate::wire::type_hash::rihs01(
+                &self.type_name,
+                &String::from_utf8_lossy(&self.schema),
+            )
+            .unwrap_or_default(),
+            _ => String::new(),
+        }
+    }
 }
+
+/// Channel metadata key of the RIHS01 type hash (rosbag2's MCAP storage plugin).
+pub const TOPIC_TYPE_HASH: &str = "topic_type_hash";
 
 /// An attachment's name, media type and size.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -214,6 +230,7 @@ fn file_stats(
                 name: d.topic.clone(),
                 type_name: d.type_name.clone(),
                 qos_yaml: d.qos_yaml().to_string(),
+                type_hash: d.type_hash(),
                 count: n,
             }),
         }

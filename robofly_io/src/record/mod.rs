@@ -34,6 +34,7 @@
 //! # }
 //! ```
 
+pub mod decoded;
 pub mod info;
 pub mod inspect;
 pub mod reader;
@@ -95,6 +96,14 @@ pub enum RecordError {
     /// metadata.yaml could not be serialized.
     #[error("cannot serialize metadata.yaml: {0}")]
     Yaml(#[from] serde_yaml_ng::Error),
+    /// A channel's `offered_qos_profiles` is not a YAML sequence of QoS maps.
+    #[error("topic {topic}: offered_qos_profiles: {reason}")]
+    BadQos {
+        /// The topic.
+        topic: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// metadata.yaml does not parse.
     #[error("{path} does not parse: {source}")]
     BadMetadataYaml {

@@ -189,6 +189,7 @@ pub fn recover<R: Read, W: Write + Seek>(
                 name: topic.clone(),
                 type_name: ty.clone(),
                 qos_yaml: qos.clone(),
+                type_hash: String::new(),
                 count: n,
             }),
         }

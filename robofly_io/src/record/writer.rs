@@ -50,6 +50,7 @@ struct TopicEntry {
     channel_id: u16,
     type_name: String,
     qos_yaml: String,
+    type_hash: String,
     /// Messages in this file.
     count: u64,
 }
@@ -265,7 +266,10 @@ impl BagWriter {
             schema_encoding: "ros2msg".into(),
             schema: M::schema_text().into_bytes(),
             message_encoding: "cdr".into(),
-            metadata: BTreeMap::from([("offered_qos_profiles".to_string(), qos_yaml.to_string())]),
+            metadata: BTreeMap::from([
+                ("offered_qos_profiles".to_string(), qos_yaml.to_string()),
+                (inspect::TOPIC_TYPE_HASH.to_string(), M::type_hash()),
+            ]),
         })?;
         self.write_yaml(false)
     }
@@ -284,6 +288,7 @@ impl BagWriter {
                 channel_id,
                 type_name: d.type_name.clone(),
                 qos_yaml: d.qos_yaml().to_string(),
+                type_hash: d.type_hash(),
                 count: 0,
             },
         );
@@ -439,6 +444,7 @@ impl BagWriter {
                     name: t.clone(),
                     type_name: e.type_name.clone(),
                     qos_yaml: e.qos_yaml.clone(),
+                    type_hash: e.type_hash.clone(),
                     count: e.count,
                 })
                 .collect(),

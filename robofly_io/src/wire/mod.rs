@@ -13,6 +13,7 @@
 
 mod msgs;
 mod schema;
+pub mod type_hash;
 
 pub use msgs::*;
 pub use schema::{definition, schema_text_for};
@@ -54,6 +55,13 @@ pub trait RosMessage:
         // Every RosMessage implementor has a definition in the schema table; a missing one is
         // a programming error caught by the unit test `every_type_has_a_schema`.
         schema_text_for(&format!("{}/{}", Self::PACKAGE, Self::NAME)).unwrap_or_default()
+    }
+
+    /// RIHS01 type hash (`RIHS01_` + 64 hex digits) of the type's description, as ROS 2 Jazzy
+    /// computes it ([`type_hash`]); empty if the schema cannot be hashed (a programming error
+    /// caught by the unit test `every_interface_type_has_a_hash`).
+    fn type_hash() -> String {
+        type_hash::rihs01(&Self::type_name(), &Self::schema_text()).unwrap_or_default()
     }
 }
 
