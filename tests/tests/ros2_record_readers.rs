@@ -28,10 +28,10 @@ fn ros2_recording_is_read_by_rosbags_and_mcap() {
         &robofly_io::topics::Topics::default(),
     )
     .unwrap();
-    // The controller records neither the per-sample wrench nor /clock; a recorder that wants
-    // them adds them itself.
+    // The controller records the per-sample wrench (decoded from the batches) but not /clock;
+    // a recorder that wants it adds it itself.
     assert!(matches!(
-        bag.write(topics::WRENCH, 0, &WrenchStamped::default()),
+        bag.write(robofly_io::names::CLOCK, 0, &Clock::default()),
         Err(RecordError::UnknownTopic(_))
     ));
     bag.add_topic::<WrenchStamped>(topics::WRENCH, &topics::wrench_qos().rosbag2_yaml())
