@@ -356,6 +356,18 @@ pub struct SweepArgs {
     /// caller's network namespace (the rig must be reachable from it).
     #[arg(long)]
     pub external_rig: bool,
+    /// Which rig interface to drive: `robofly` (the built-in simulated rig, or with
+    /// --external-rig a robofly rig node) or `ros2-control` (a standard ros2_control stack —
+    /// `joint_trajectory_controller`, `force_torque_sensor_broadcaster`,
+    /// `joint_state_broadcaster` — named as in the sweep's `[ros2_control]` section; real
+    /// time, in the caller's network namespace; docs/real-rig.md).
+    #[arg(
+        long,
+        value_enum,
+        default_value = "robofly",
+        conflicts_with = "external_rig"
+    )]
+    pub rig: RigInterface,
     /// Namespace of the external rig's topics and services.
     #[arg(long, default_value = "/robofly", requires = "external_rig")]
     pub namespace: String,
@@ -406,6 +418,16 @@ pub struct MergeArgs {
     pub out: PathBuf,
 }
 
+/// The interface a rig presents (`robofly rig --interface`, `robofly sweep --rig`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RigInterface {
+    /// robofly's own: `begin_segment`, batched topics, lock-step or real time.
+    Robofly,
+    /// A standard ros2_control stack: `FollowJointTrajectory`, `WrenchStamped`,
+    /// `/joint_states`; real time only.
+    Ros2Control,
+}
+
 /// Transport of a standalone rig node.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum TransportChoice {
@@ -428,6 +450,22 @@ pub struct RigArgs {
     /// real time.
     #[arg(long)]
     pub lock_step: bool,
+    /// The interface to present: robofly's own, or that of a standard ros2_control stack
+    /// (`<ns>/joint_trajectory_controller/follow_joint_trajectory` and `~/joint_trajectory`,
+    /// `~/controller_state`, `<ns>/force_torque_sensor_broadcaster/wrench`,
+    /// `<ns>/joint_states`; namespace from `--ros-args -r __ns:=/NS`, default the root; real
+    /// time only).
+    #[arg(
+        long,
+        value_enum,
+        default_value = "robofly",
+        conflicts_with = "lock_step"
+    )]
+    pub interface: RigInterface,
+    /// With `--interface ros2-control`: also offer a `std_srvs/srv/Trigger` service of this
+    /// name that zeroes the simulated F/T sensor (as a lab's sensor driver may).
+    #[arg(long, value_name = "NAME")]
+    pub tare_service: Option<String>,
     /// Seed of the simulator's random streams.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,

@@ -32,6 +32,7 @@ fn child_main() -> bool {
         out: opt(parts[1]),
         host_network: false,
         external_rig: false,
+        rig: robofly::cli::RigInterface::Robofly,
         quiet: false,
         namespace: "/robofly".to_string(),
         resume: opt(parts[2]),

@@ -51,6 +51,7 @@ fn in_process_sweep(sweep: &Path, out: &Path) {
         out: Some(out.to_path_buf()),
         host_network: false,
         external_rig: false,
+        rig: robofly::cli::RigInterface::Robofly,
         quiet: false,
         namespace: "/robofly".to_string(),
         resume: None,

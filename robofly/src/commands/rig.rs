@@ -9,7 +9,7 @@ use std::sync::atomic::AtomicBool;
 use anyhow::Context as _;
 use kinematics::wingbeat::Wing;
 
-use crate::cli::{RigArgs, TransportChoice};
+use crate::cli::{RigArgs, RigInterface, TransportChoice};
 use robofly_core::rig::{ClockMode, RigNodeConfig};
 use robofly_io::ros_args::RosArgs;
 use robofly_io::security::{RIG_ENCLAVE, SecurityConfig};
@@ -43,6 +43,9 @@ pub fn run(args: &RigArgs) -> anyhow::Result<()> {
              time (it is the /clock source); drop --lock-step or use use_sim_time:=true"
         ),
         _ => {}
+    }
+    if args.interface == RigInterface::Ros2Control {
+        return run_ros2_control(args, &ros, rig);
     }
     let node_name = ros.node_name.clone().unwrap_or_else(|| "rig".into());
     let geometry = rig_model::RigGeometry::new(&rig);
@@ -143,6 +146,87 @@ pub fn run(args: &RigArgs) -> anyhow::Result<()> {
         report.refused_chunks,
         report.foreign_chunks,
         report.underruns
+    )?;
+    Ok(())
+}
+
+/// `robofly rig --interface ros2-control`: the simulator behind the interfaces of a standard
+/// ros2_control stack, in real time.
+fn run_ros2_control(
+    args: &RigArgs,
+    ros: &RosArgs,
+    rig: sim_rig::config::RigConfig,
+) -> anyhow::Result<()> {
+    use robofly_core::rig::ros2_control::{ControlRigConfig, run_control_rig};
+    anyhow::ensure!(
+        args.transport == TransportChoice::Ros2,
+        "--interface ros2-control speaks ROS 2 (--transport ros2)"
+    );
+    anyhow::ensure!(
+        ros.use_sim_time != Some(true),
+        "--interface ros2-control runs in real time: use_sim_time:=true does not apply"
+    );
+    let mut names = robofly_io::transport::ros2_control::ControlNames {
+        namespace: ros.namespace.clone().unwrap_or_default(),
+        ..Default::default()
+    };
+    if let Some(t) = &args.tare_service {
+        names.tare_service = t.clone();
+    }
+    names
+        .check()
+        .context("--ros-args -r __ns / --tare-service")?;
+    let cfg = ControlRigConfig {
+        names: names.clone(),
+        node_name: ros
+            .node_name
+            .clone()
+            .unwrap_or_else(|| "robofly_rig".into()),
+        rate_hz: rig.sensor.sample_rate_hz,
+        max_time_s: args.max_time_s,
+        ..ControlRigConfig::default()
+    };
+    let net = NetworkConfig::from_env()?;
+    let security = SecurityConfig::resolve(&args.security.flags(), RIG_ENCLAVE)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, stop.clone())?;
+    }
+    let mut backend = robofly_core::rig::sim_backend::SimRigBackend::new(rig, args.seed)?;
+    let (tx, rx) = std::sync::mpsc::channel();
+    let line = format!(
+        "robofly rig: ros2_control interfaces, real time; ROS_DOMAIN_ID {}; action {}, topics {}, {}, {}, {}{}",
+        net.domain_id,
+        names.action(),
+        names.joint_trajectory(),
+        names.controller_state(),
+        names.wrench(),
+        names.joint_states(),
+        if names.tare_service.is_empty() {
+            String::new()
+        } else {
+            format!(", service {}", names.tare_service)
+        }
+    );
+    let announce = std::thread::spawn(move || {
+        if rx.recv().is_ok() {
+            let _ = writeln!(std::io::stderr(), "{line}");
+        }
+    });
+    let report = run_control_rig(net, security.as_ref(), &cfg, &mut backend, &stop, Some(tx))?;
+    let _ = announce.join();
+    writeln!(
+        std::io::stdout().lock(),
+        "robofly rig: stopped after {} steps ({} late); goals {} accepted, {} rejected, {} succeeded, {} aborted, {} canceled; {} topic trajectories; {} tares",
+        report.steps,
+        report.late_steps,
+        report.goals_accepted,
+        report.goals_rejected,
+        report.goals_succeeded,
+        report.goals_aborted,
+        report.goals_canceled,
+        report.topic_trajectories,
+        report.tares
     )?;
     Ok(())
 }

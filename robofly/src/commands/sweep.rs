@@ -12,7 +12,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use crate::cli::{MergeArgs, SweepArgs};
+use crate::cli::{MergeArgs, RigInterface, SweepArgs};
 use robofly_core::sweep::SweepSecurity;
 use robofly_core::sweep::{SweepPlan, SweepRun};
 use robofly_io::security::{CONTROLLER_ENCLAVE, RIG_ENCLAVE, SecurityConfig};
@@ -63,12 +63,23 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
         );
         anyhow::ensure!(args.jobs == 1, "--jobs runs without DDS Security");
     }
+    if args.rig == RigInterface::Ros2Control {
+        anyhow::ensure!(
+            args.jobs == 1,
+            "--rig ros2-control drives one rig: no --jobs"
+        );
+        anyhow::ensure!(
+            kind == TransportKind::Ros2,
+            "--rig ros2-control speaks ROS 2: the sweep's transport must be \"ros2\""
+        );
+    }
     if args.jobs > 1 {
         return run_jobs(args, plan, kind);
     }
     if kind == TransportKind::Ros2
         && !args.host_network
         && !args.external_rig
+        && args.rig == RigInterface::Robofly
         && !robofly_io::netns::is_isolated()
     {
         // Replaces this process on success.
@@ -95,6 +106,13 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
             ros.node_name.as_deref().unwrap_or("controller"),
             ros.use_sim_time,
         );
+    }
+    if args.rig == RigInterface::Ros2Control {
+        anyhow::ensure!(
+            security.is_none(),
+            "--rig ros2-control runs without DDS Security"
+        );
+        run.use_ros2_control()?;
     }
     if let Some(controller) = security {
         let rig = SecurityConfig::new(&controller.keystore, RIG_ENCLAVE)?;

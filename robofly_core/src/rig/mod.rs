@@ -7,6 +7,7 @@
 
 pub mod buffer;
 pub mod node;
+pub mod ros2_control;
 pub mod sim_backend;
 
 pub use node::{ClockMode, RigError, RigNode, RigNodeConfig, RigReport, run_rig, run_rig_sim};

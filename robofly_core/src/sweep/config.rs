@@ -167,6 +167,10 @@ pub struct SweepConfig {
     /// removed linearly in rig time between consecutive repeats. 0: no repeats, no drift
     /// correction. Default [`DEFAULT_DRIFT_BLOCK`].
     pub drift_block: usize,
+    /// `[ros2_control]`: the names of a ros2_control rig and how `robofly sweep --rig
+    /// ros2-control` drives it; absent: the defaults (docs/real-rig.md).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ros2_control: Option<super::ros2_control::Ros2ControlSettings>,
 }
 
 /// Default maneuver conditions per drift block. A repeat of the baseline costs one condition
@@ -202,6 +206,7 @@ impl Default for SweepConfig {
             flagged_windows: "exclude".into(),
             static_load: "model".into(),
             drift_block: DEFAULT_DRIFT_BLOCK,
+            ros2_control: None,
         }
     }
 }

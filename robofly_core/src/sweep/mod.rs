@@ -18,6 +18,7 @@ mod outcome;
 mod plan;
 mod recording;
 mod records;
+mod ros2_control;
 mod run;
 mod windows;
 
@@ -25,6 +26,7 @@ pub use outcome::SweepOutcome;
 pub use plan::{Shard, SweepPlan, files};
 pub use recording::{Recording, RunNotes, report_recorded};
 pub use records::{ConditionRecord, complete_conditions, condition_records};
+pub use ros2_control::{FILE as ROS2_CONTROL_FILE, Ros2ControlSettings, Timing};
 pub use run::{ConditionDone, Execution, SweepRun, SweepSecurity};
 pub use windows::{
     REPLAY_WORKERS_ENV, WindowPass, WindowStats, analyse, analyse_windows, window_pass,

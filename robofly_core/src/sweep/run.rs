@@ -64,6 +64,8 @@ pub struct SweepRun {
     security: Option<SweepSecurity>,
     /// A merge's shard folders, whose window products it combines.
     shard_dirs: Vec<PathBuf>,
+    /// Drive a standard ros2_control rig with these settings instead of a robofly rig.
+    ros2_control: Option<super::ros2_control::Ros2ControlSettings>,
 }
 
 /// DDS Security of a sweep's participants (ROS 2).
@@ -167,6 +169,7 @@ impl SweepRun {
             on_condition: None,
             shard,
             shard_dirs: Vec::new(),
+            ros2_control: None,
         }
     }
 
@@ -311,6 +314,17 @@ impl SweepRun {
         Ok(())
     }
 
+    /// Drive a standard ros2_control rig (a `joint_trajectory_controller`, a
+    /// `force_torque_sensor_broadcaster`, a `joint_state_broadcaster`; docs/real-rig.md) with
+    /// the sweep's `[ros2_control]` settings (or their defaults) instead of a robofly rig.
+    pub fn use_ros2_control(&mut self) -> anyhow::Result<()> {
+        let s = self.plan.cfg.ros2_control.clone().unwrap_or_default();
+        s.check().map_err(anyhow::Error::msg)?;
+        self.external_rig = true;
+        self.ros2_control = Some(s);
+        Ok(())
+    }
+
     /// Run the controller (and the built-in rig) with DDS Security.
     pub fn use_security(&mut self, security: SweepSecurity) {
         self.security = Some(security);
@@ -330,6 +344,9 @@ impl SweepRun {
     /// (rig and controller are separate participants). Never returns early without
     /// stopping the rig: errors and interruptions are reported in the [`Execution`].
     pub fn execute(&mut self, net: NetworkConfig, stop: &Arc<AtomicBool>) -> Execution {
+        if let Some(settings) = self.ros2_control.clone() {
+            return self.execute_ros2_control(&settings, net, stop);
+        }
         let kind = match self.plan.cfg.transport_kind() {
             Ok(k) => k,
             Err(e) => {
@@ -379,6 +396,37 @@ impl SweepRun {
             error: Some(format!("controller: {e}")),
             ..Default::default()
         })
+    }
+
+    fn execute_ros2_control(
+        &mut self,
+        settings: &super::ros2_control::Ros2ControlSettings,
+        net: NetworkConfig,
+        stop: &Arc<AtomicBool>,
+    ) -> Execution {
+        let pending = pending_of(self.plan.conditions.len(), &self.done_before, self.shard);
+        let on_condition = &mut self.on_condition;
+        let mut tell = |done: &ConditionDone| match on_condition.as_mut() {
+            Some(f) => f(done),
+            None => progress!(
+                "[{}/{}] {} — {} setpoints, {} samples",
+                done.index + 1,
+                done.total,
+                done.name,
+                done.setpoints,
+                done.samples
+            ),
+        };
+        let job = super::ros2_control::Job {
+            plan: &self.plan,
+            bag: self.bag.as_mut().expect("the bag is open until finish"),
+            topics: &self.topics,
+            out_dir: &self.out_dir,
+            pending: &pending,
+            on_condition: &mut tell,
+            park: crate::rig::RigNodeConfig::default().park_pose,
+        };
+        super::ros2_control::execute(job, settings, net, stop)
     }
 
     fn drive<T: Transport>(

@@ -10,6 +10,7 @@
 pub mod iox;
 pub mod memory;
 pub mod ros2;
+pub mod ros2_control;
 
 use crate::wire::{self, Clock, RosMessage};
 use std::time::{Duration, Instant};

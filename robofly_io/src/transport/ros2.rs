@@ -101,7 +101,7 @@ pub struct Ros2Transport {
     spinner: Option<std::thread::JoinHandle<()>>,
 }
 
-fn lock(node: &Mutex<Node>) -> MutexGuard<'_, Node> {
+pub(super) fn lock(node: &Mutex<Node>) -> MutexGuard<'_, Node> {
     // A poisoned lock only means another thread panicked while holding it; the node's own
     // state is behind its own locks.
     node.lock().unwrap_or_else(|e| e.into_inner())
@@ -111,7 +111,11 @@ fn gid_writer_id(gid: ros2_client::gid::Gid) -> WriterId {
     WriterId(gid.to_bytes16())
 }
 
-fn create_err(what: &'static str, name: &str, detail: impl std::fmt::Debug) -> TransportError {
+pub(super) fn create_err(
+    what: &'static str,
+    name: &str,
+    detail: impl std::fmt::Debug,
+) -> TransportError {
     TransportError::Create {
         transport: "ros2",
         what,
@@ -209,6 +213,19 @@ impl Ros2Transport {
             node: std::mem::ManuallyDrop::new(Arc::new(Mutex::new(node))),
             spinner: Some(handle),
         })
+    }
+}
+
+impl Ros2Transport {
+    /// The node, for endpoints outside the [`Transport`] trait (actions,
+    /// `super::ros2_control`); an endpoint keeps it alive while it exists.
+    pub(super) fn node_handle(&self) -> Arc<Mutex<Node>> {
+        Arc::clone(&self.node)
+    }
+
+    /// The participant (for discovery checks).
+    pub(super) fn domain_participant(&self) -> DomainParticipant {
+        self.dp.clone()
     }
 }
 
@@ -336,7 +353,7 @@ pub fn qos_profile(q: Qos) -> QosProfile {
     }
 }
 
-fn split_name(full: &str) -> Result<Name, TransportError> {
+pub(super) fn split_name(full: &str) -> Result<Name, TransportError> {
     check_name(full)?;
     let (ns, base) = full.rsplit_once('/').unwrap_or(("", full));
     let ns = if ns.is_empty() { "/" } else { ns };

@@ -11,9 +11,11 @@
 //! rosbag2 MCAP files: the type's own definition, then each dependency after a line of 80 `=`
 //! and `MSG: pkg/Type`.
 
+mod control;
 mod msgs;
 mod schema;
 
+pub use control::*;
 pub use msgs::*;
 pub use schema::{definition, schema_text_for};
 
