@@ -5,10 +5,10 @@
 //! `joint_trajectory_controller` and `ros2 action send_goal` interoperate with them.
 //!
 //! The action's parts are plain serde structs for ros2-client's action machinery
-//! (`ros2_client::action`), which wraps them in the generated
-//! `FollowJointTrajectory_SendGoal_Request` (goal id + goal), `…_GetResult_Response` (status
-//! + result) and `…_FeedbackMessage` (goal id + feedback) and names them
-//! `control_msgs::action::dds_::FollowJointTrajectory_…_` on the wire.
+//! (`ros2_client::action`), which wraps them in the generated `FollowJointTrajectory_SendGoal_Request`
+//! (goal id and goal), `…_GetResult_Response` (status and result) and `…_FeedbackMessage`
+//! (goal id and feedback), named `control_msgs::action::dds_::FollowJointTrajectory_…_` on the
+//! wire.
 
 use super::msgs::{Duration, Header, JointTrajectory, JointTrajectoryPoint, Transform, Vector3};
 use serde::{Deserialize, Serialize};
