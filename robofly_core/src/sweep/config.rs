@@ -179,6 +179,10 @@ pub struct SweepConfig {
     /// `name`, `from_joints_R`); default the midpoint of the wing joints.
     #[serde(skip_serializing_if = "MomentReference::is_joint_midpoint")]
     pub moment_reference: MomentReference,
+    /// `[ros2_control]`: the names of a ros2_control rig and how `robofly sweep --rig
+    /// ros2-control` drives it; absent: the defaults (docs/real-rig.md).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ros2_control: Option<super::ros2_control::Ros2ControlSettings>,
 }
 
 /// Default rest in the park pose at the start of each baseline segment (s): its second half
@@ -222,6 +226,7 @@ impl Default for SweepConfig {
             drift_block: DEFAULT_DRIFT_BLOCK,
             tare_s: DEFAULT_TARE_S,
             moment_reference: MomentReference::default(),
+            ros2_control: None,
         }
     }
 }

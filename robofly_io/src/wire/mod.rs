@@ -11,11 +11,13 @@
 //! rosbag2 MCAP files: the type's own definition, then each dependency after a line of 80 `=`
 //! and `MSG: pkg/Type`.
 
+mod control;
 mod msgs;
 mod scaling;
 mod schema;
 pub mod type_hash;
 
+pub use control::*;
 pub use msgs::*;
 pub use scaling::*;
 pub use schema::{definition, schema_text_for};
