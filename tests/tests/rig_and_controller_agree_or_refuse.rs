@@ -40,6 +40,7 @@ fn in_process_sweep(sweep: &Path, out: &Path) {
         jobs: 1,
         ros_args: None,
         security: Default::default(),
+        rig: robofly::cli::RigInterface::Robofly,
     };
     robofly::commands::sweep::run(&args).expect("in-process sweep");
 }

@@ -74,23 +74,7 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
     };
     let kind = plan.cfg.transport_kind().map_err(anyhow::Error::msg)?;
     let security = SecurityConfig::resolve(&args.security.flags(), CONTROLLER_ENCLAVE)?;
-    if security.is_some() {
-        anyhow::ensure!(
-            kind == TransportKind::Ros2,
-            "DDS Security applies to the ROS 2 transport only"
-        );
-        anyhow::ensure!(args.jobs == 1, "--jobs runs without DDS Security");
-    }
-    if args.rig == RigInterface::Ros2Control {
-        anyhow::ensure!(
-            args.jobs == 1,
-            "--rig ros2-control drives one rig: no --jobs"
-        );
-        anyhow::ensure!(
-            kind == TransportKind::Ros2,
-            "--rig ros2-control speaks ROS 2: the sweep's transport must be \"ros2\""
-        );
-    }
+    check_combination(args, kind, security.is_some())?;
     if args.jobs > 1 {
         return run_jobs(args, plan, kind);
     }
@@ -137,10 +121,6 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
         );
     }
     if args.rig == RigInterface::Ros2Control {
-        anyhow::ensure!(
-            security.is_none(),
-            "--rig ros2-control runs without DDS Security"
-        );
         run.use_ros2_control()?;
     }
     if let Some(controller) = security {
@@ -222,6 +202,29 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
             o.disturbances.rig_foreign_writers,
             o.disturbances.foreign_messages
         );
+    }
+    Ok(())
+}
+
+/// Options that do not go together, refused before anything moves.
+fn check_combination(args: &SweepArgs, kind: TransportKind, security: bool) -> anyhow::Result<()> {
+    if security {
+        anyhow::ensure!(
+            kind == TransportKind::Ros2,
+            "DDS Security applies to the ROS 2 transport only"
+        );
+        anyhow::ensure!(args.jobs == 1, "--jobs runs without DDS Security");
+    }
+    if args.rig == RigInterface::Ros2Control {
+        anyhow::ensure!(
+            args.jobs == 1,
+            "--rig ros2-control drives one rig: no --jobs"
+        );
+        anyhow::ensure!(
+            kind == TransportKind::Ros2,
+            "--rig ros2-control speaks ROS 2: the sweep's transport must be \"ros2\""
+        );
+        anyhow::ensure!(!security, "--rig ros2-control runs without DDS Security");
     }
     Ok(())
 }

@@ -35,6 +35,9 @@ use super::records::ConditionRecord;
 use super::run::{ConditionDone, Execution};
 use crate::controller::{PlannedPoint, RigMotorMap};
 
+/// A batch of joint states: first stamp (ns), first index, (position, velocity) per state.
+type JointBatch = (i64, u64, Vec<([f32; JOINTS], [f32; JOINTS])>);
+
 /// The sweep section `[ros2_control]`: the rig's names (defaults as ros2_controllers name
 /// them) and how the sweep drives it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -277,10 +280,7 @@ impl Rx<'_> {
         Ok(())
     }
 
-    fn write_joints(
-        &mut self,
-        batch: Option<(i64, u64, Vec<([f32; JOINTS], [f32; JOINTS])>)>,
-    ) -> anyhow::Result<()> {
+    fn write_joints(&mut self, batch: Option<JointBatch>) -> anyhow::Result<()> {
         let Some((t0, first, items)) = batch else {
             return Ok(());
         };
@@ -686,7 +686,7 @@ fn drive(
     g.run(&mut rx, &mut io, &to_park, 2_000_000_000, None)
         .context("moving to the park pose")?;
     let r = run_conditions(
-        &job.pending.to_vec(),
+        job.pending,
         plan,
         &map,
         job.park,
@@ -765,6 +765,9 @@ fn run_conditions(
             name: sch.name.clone(),
             segment_ns: (start_ns, end_ns),
             window_ns: (sch.window_ns.0 + shift, sch.window_ns.1 + shift),
+            // The zero of this path is the rest before each condition, reported as a tare
+            // (above), not the sweep's zero windows.
+            zero_ns: None,
             seed: None,
             robot_frequency_hz: Some(plan.robot_frequency_hz),
             samples: Some(rx.timing.wrench_samples - samples_before),

@@ -304,8 +304,10 @@ mod tests {
     fn a_trajectory_is_held_until_its_stamp_then_followed_and_judged() {
         let d = Tolerances::default();
         let now = 1_000_000_000;
-        let mut at = JointSetpoint::default();
-        at.position = [0.3; JOINTS];
+        let at = JointSetpoint {
+            position: [0.3; JOINTS],
+            ..JointSetpoint::default()
+        };
         let g = FollowJointTrajectoryGoal {
             trajectory: traj(2_000_000_000, &[(1_000_000_000, 0.5), (2_000_000_000, 0.7)]),
             path_tolerance: vec![JointTolerance {
