@@ -141,7 +141,7 @@ fn ros2_control_sweep_matches_the_native_path() {
     for (cond, ra) in &a {
         let rb = &b[cond];
         assert_eq!(ra["excluded"], "", "{cond}: {ra:?}");
-        for axis in ["fx", "fy", "fz", "mx", "my", "mz"] {
+        for axis in ["Fx", "Fy", "Fz", "Mx", "My", "Mz"] {
             let (x, y) = (
                 num(ra, &format!("robot_{axis}")),
                 num(rb, &format!("robot_{axis}")),
@@ -163,13 +163,23 @@ fn ros2_control_sweep_matches_the_native_path() {
     // The maneuver's measured F*/M* (baseline removed): within the noise of two
     // realisations of the transducer.
     let m = "fz_up@1.00";
-    for axis in ["fx", "fy", "fz", "mx", "my", "mz"] {
+    for axis in ["Fx", "Fy", "Fz", "Mx", "My", "Mz"] {
         let k = format!("meas_{axis}");
         let (x, y) = (num(&a[m], &k), num(&b[m], &k));
         assert!((x - y).abs() <= TOLERANCE_STAR, "{m} {k}: {x:e} vs {y:e}");
     }
+    // On the maneuver's own axis the two paths agree to 1 % of the increment.
+    let (x, y) = (num(&a[m], "meas_Fz"), num(&b[m], "meas_Fz"));
+    assert!(
+        (x - y).abs() <= 0.01 * y.abs() && y < -5e-5,
+        "{m} meas_Fz: {x:e} vs {y:e}"
+    );
 }
 
-/// Largest |F*/M* difference| between the two paths for one condition: the transducer's
-/// noise and bias walk over one kept wingbeat, as F*/M*.
-const TOLERANCE_STAR: f64 = 0.05;
+/// Largest |F*/M* difference| between the two paths for one condition (seed units): two
+/// realisations of the transducer's noise and bias walk, a zero taken differently (the rest
+/// before each condition against the sweep's zero windows) and real-time against lock-step
+/// placement. Measured 2026-12-18 (debug build, loaded 2-core VM), F_z up at full strength:
+/// at most 7.4e-7 (M*_y 8.10e-6 against 8.83e-6), 2.2e-7 on F*_z (−7.946e-5 against
+/// −7.968e-5, 0.3 %).
+const TOLERANCE_STAR: f64 = 2e-6;

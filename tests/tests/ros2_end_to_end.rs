@@ -206,9 +206,12 @@ fn check(r: &Run) {
     for (k, s) in stamps.iter().zip(&plan_pos) {
         assert_eq!(rig_samples[k].commanded[0], *s);
     }
-    // The per-sample topic (sensor-data QoS, best effort) is live only: not in the
-    // recording, and whatever arrived at a viewer is exact.
-    assert_eq!(r.counts.get(topics::WRENCH).copied().unwrap_or(0), 0);
+    // The per-sample topic is not recorded from the wire: the bag holds every batched sample
+    // again decoded as `WrenchStamped` on it (N, N·m), one per sample, for the ROS 2 tools.
+    assert_eq!(
+        r.counts.get(topics::WRENCH).copied().unwrap_or(0),
+        recorded.len() as u64
+    );
     assert_eq!(
         r.counts.get(robofly_io::names::CLOCK).copied().unwrap_or(0),
         0
