@@ -93,7 +93,7 @@ pub enum AnalysisError {
 
 /// Sensor-frame → stroke-plane-frame transformation of a wrench, moments about a reference
 /// point: the midpoint of the wing joints (the rig origin) unless [`SensorToStroke::about`]
-/// moves it ([`reference`]).
+/// moves it ([`mod@reference`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorToStroke {
     /// Sensor axes in rig coordinates (columns).
@@ -289,7 +289,7 @@ pub struct ConditionResult {
     /// Scale applied to the deviation by the rig-limit check (1 = as requested).
     pub applied_scale: f64,
     /// Mean measured robot load, stroke-plane frame, about the sweep's moment reference
-    /// point (the joint midpoint unless the sweep moves it: [`reference`]) (N, N·m).
+    /// point (the joint midpoint unless the sweep moves it: [`mod@reference`]) (N, N·m).
     pub robot_mean: [f64; 6],
     /// Measured ΔF*, ΔM* relative to the baseline, at fly scale (seed units).
     pub measured_star: [f64; 6],

@@ -31,7 +31,7 @@ const FORMAT: u32 = 2;
 /// What the file holds: the CBOR of the [`WindowProducts`] and its SHA-256.
 #[derive(Debug, Serialize, Deserialize)]
 struct Sealed {
-    /// The layout version ([`FORMAT`]).
+    /// The layout version (2 for this one; an older one is re-analysed from the bag).
     format: u32,
     /// SHA-256 (hex) of `content`.
     content_sha256: String,
@@ -71,7 +71,7 @@ pub fn file_sha256(path: &Path) -> anyhow::Result<String> {
 /// One folder's window products.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct WindowProducts {
-    /// The layout version ([`FORMAT`]).
+    /// The layout version (2 for this one; an older one is re-analysed from the bag).
     pub format: u32,
     /// The bag files they come from: name, size (bytes) and SHA-256 (hex).
     pub bag_files: Vec<(String, u64, String)>,
