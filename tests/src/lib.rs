@@ -16,3 +16,26 @@ use std::path::{Path, PathBuf};
 pub fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
+
+/// The arguments of `robofly sweep SWEEP [--out OUT]` with every other option at its default,
+/// for the tests that run a sweep in process (change a field with `..sweep_args(…)`).
+pub fn sweep_args(sweep: &Path, out: Option<&Path>) -> robofly::cli::SweepArgs {
+    robofly::cli::SweepArgs {
+        sweep: sweep.to_path_buf(),
+        out: out.map(Path::to_path_buf),
+        host_network: false,
+        external_rig: false,
+        rig: robofly::cli::RigInterface::Robofly,
+        quiet: false,
+        namespace: "/robofly".to_string(),
+        adopt_rig: false,
+        no_rig_check: false,
+        rig_check_timeout_s: 10.0,
+        resume: None,
+        shard: None,
+        record_only: false,
+        jobs: 1,
+        ros_args: None,
+        security: Default::default(),
+    }
+}

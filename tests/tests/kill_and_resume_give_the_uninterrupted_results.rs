@@ -28,22 +28,8 @@ fn child_main() -> bool {
     let parts: Vec<&str> = spec.split('\t').collect();
     let opt = |s: &str| (!s.is_empty()).then(|| PathBuf::from(s));
     let args = SweepArgs {
-        sweep: PathBuf::from(parts[0]),
-        out: opt(parts[1]),
-        host_network: false,
-        external_rig: false,
-        rig: robofly::cli::RigInterface::Robofly,
-        quiet: false,
-        namespace: "/robofly".to_string(),
-        adopt_rig: false,
-        no_rig_check: false,
-        rig_check_timeout_s: 10.0,
         resume: opt(parts[2]),
-        shard: None,
-        record_only: false,
-        jobs: 1,
-        ros_args: None,
-        security: Default::default(),
+        ..robofly_tests::sweep_args(Path::new(parts[0]), opt(parts[1]).as_deref())
     };
     robofly_tests::role::exit_as_robofly(robofly::commands::sweep::run(&args))
 }

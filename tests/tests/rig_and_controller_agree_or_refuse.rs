@@ -25,22 +25,8 @@ fn spawn_role(test: &str, args: &[&str]) -> Child {
 
 fn in_process_sweep(sweep: &Path, out: &Path) {
     let args = robofly::cli::SweepArgs {
-        sweep: sweep.to_path_buf(),
-        out: Some(out.to_path_buf()),
-        host_network: false,
-        external_rig: false,
         quiet: true,
-        namespace: "/robofly".to_string(),
-        adopt_rig: false,
-        no_rig_check: false,
-        rig_check_timeout_s: 10.0,
-        resume: None,
-        shard: None,
-        record_only: false,
-        jobs: 1,
-        ros_args: None,
-        security: Default::default(),
-        rig: robofly::cli::RigInterface::Robofly,
+        ..robofly_tests::sweep_args(sweep, Some(out))
     };
     robofly::commands::sweep::run(&args).expect("in-process sweep");
 }

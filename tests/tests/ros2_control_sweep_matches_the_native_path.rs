@@ -117,22 +117,8 @@ fn ros2_control_sweep_matches_the_native_path() {
 
     let native = tmp.path().join("native");
     let args = robofly::cli::SweepArgs {
-        sweep: sweep.clone(),
-        out: Some(native.clone()),
-        host_network: false,
-        external_rig: false,
-        rig: robofly::cli::RigInterface::Robofly,
         quiet: true,
-        namespace: "/robofly".to_string(),
-        adopt_rig: false,
-        no_rig_check: false,
-        rig_check_timeout_s: 10.0,
-        resume: None,
-        shard: None,
-        record_only: false,
-        jobs: 1,
-        ros_args: None,
-        security: Default::default(),
+        ..robofly_tests::sweep_args(&sweep, Some(&native))
     };
     robofly::commands::sweep::run(&args).expect("native sweep");
     let (a, b) = (results(&ext), results(&native));

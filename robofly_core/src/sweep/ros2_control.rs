@@ -497,6 +497,26 @@ struct Goal<'a> {
 }
 
 impl Goal<'_> {
+    /// Take what has arrived; fail when nothing has for `timeout` since `last`.
+    fn pump_within(
+        &self,
+        rx: &mut Rx,
+        io: &mut Io,
+        last: &mut Instant,
+        timeout: StdDuration,
+    ) -> anyhow::Result<()> {
+        if rx.pump(io, self.offset_ns)? {
+            *last = Instant::now();
+        } else {
+            anyhow::ensure!(
+                last.elapsed() < timeout,
+                "the rig published no sample for {timeout:?} (newest at {:.3} s)",
+                rx.newest_wrench as f64 * 1e-9
+            );
+        }
+        Ok(())
+    }
+
     fn wait_samples(
         &self,
         rx: &mut Rx,
@@ -507,15 +527,7 @@ impl Goal<'_> {
         let mut last = Instant::now();
         while !until(rx) {
             anyhow::ensure!(!self.stop.load(Ordering::Relaxed), "interrupted");
-            if rx.pump(io, self.offset_ns)? {
-                last = Instant::now();
-            } else {
-                anyhow::ensure!(
-                    last.elapsed() < timeout,
-                    "the rig published no sample for {timeout:?} (newest at {:.3} s)",
-                    rx.newest_wrench as f64 * 1e-9
-                );
-            }
+            self.pump_within(rx, io, &mut last, timeout)?;
         }
         Ok(())
     }
@@ -606,15 +618,7 @@ impl Goal<'_> {
                 }
                 anyhow::bail!("interrupted");
             }
-            if rx.pump(io, self.offset_ns)? {
-                last = Instant::now();
-            } else {
-                anyhow::ensure!(
-                    last.elapsed() < timeout,
-                    "the rig published no sample for {timeout:?} (newest at {:.3} s)",
-                    rx.newest_wrench as f64 * 1e-9
-                );
-            }
+            self.pump_within(rx, io, &mut last, timeout)?;
             let c = io.action.as_mut().context("action client")?;
             let _ = c.poll_feedback(sent.id)?;
             if result.is_none() {

@@ -418,17 +418,7 @@ impl SweepRun {
     ) -> Execution {
         let pending = pending_of(self.plan.conditions.len(), &self.done_before, self.shard);
         let on_condition = &mut self.on_condition;
-        let mut tell = |done: &ConditionDone| match on_condition.as_mut() {
-            Some(f) => f(done),
-            None => progress!(
-                "[{}/{}] {} — {} setpoints, {} samples",
-                done.index + 1,
-                done.total,
-                done.name,
-                done.setpoints,
-                done.samples
-            ),
-        };
+        let mut tell = |done: &ConditionDone| report_done(on_condition, done);
         let job = super::ros2_control::Job {
             plan: &self.plan,
             bag: self.bag.as_mut().expect("the bag is open until finish"),
@@ -763,17 +753,7 @@ impl Conditions<'_> {
     }
 
     fn tell(&mut self, done: &ConditionDone) {
-        match self.on_condition.as_mut() {
-            Some(f) => f(done),
-            None => progress!(
-                "[{}/{}] {} — {} setpoints, {} samples",
-                done.index + 1,
-                done.total,
-                done.name,
-                done.setpoints,
-                done.samples
-            ),
-        }
+        report_done(self.on_condition, done);
     }
 
     /// The run of the conditions ended with `e`: on a signal, bring the wings to rest first.
@@ -797,5 +777,20 @@ impl Conditions<'_> {
         } else {
             ex.error = Some(format!("{e:#}"));
         }
+    }
+}
+
+/// A condition is done: to the caller's hook, or as a progress line.
+fn report_done(on_condition: &mut Option<OnCondition>, done: &ConditionDone) {
+    match on_condition.as_mut() {
+        Some(f) => f(done),
+        None => progress!(
+            "[{}/{}] {} — {} setpoints, {} samples",
+            done.index + 1,
+            done.total,
+            done.name,
+            done.setpoints,
+            done.samples
+        ),
     }
 }

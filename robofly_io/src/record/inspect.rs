@@ -112,27 +112,27 @@ impl FileReport {
     }
 }
 
-/// Describe one file and verify every checksum in it: the whole file is read, each chunk
-/// decompressed and checked against its CRC, the data and summary sections against theirs.
-pub fn verify_file(path: &Path) -> Result<FileReport, RecordError> {
-    let bytes = std::fs::metadata(path)
+/// The size of `path` (bytes).
+fn file_len(path: &Path) -> Result<u64, RecordError> {
+    Ok(std::fs::metadata(path)
         .map_err(|source| RecordError::Io {
             path: path.to_path_buf(),
             source,
         })?
-        .len();
+        .len())
+}
+
+/// Describe one file and verify every checksum in it: the whole file is read, each chunk
+/// decompressed and checked against its CRC, the data and summary sections against theirs.
+pub fn verify_file(path: &Path) -> Result<FileReport, RecordError> {
+    let bytes = file_len(path)?;
     scan_file(path, bytes)
 }
 
 /// Describe one file: from its summary section when it is finished (cheap: no chunk is read,
 /// so no chunk CRC is checked — [`verify_file`] does), else from a scan of its records.
 pub fn inspect_file(path: &Path) -> Result<FileReport, RecordError> {
-    let bytes = std::fs::metadata(path)
-        .map_err(|source| RecordError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?
-        .len();
+    let bytes = file_len(path)?;
     if let Some(s) = scan::read_summary(path)?
         && let Some(st) = &s.statistics
         && s.metadata_indexes.len() == st.metadata_count as usize
